@@ -1,0 +1,37 @@
+"""The few dolfinx calls whose spelling differs between dolfinx 0.5 (Debian 12) and 0.9 (Debian 13).
+
+Everything else in fem_rbc uses API common to both versions.  Keep this module small: one
+function per difference, nothing else.
+"""
+
+from __future__ import annotations
+
+import dolfinx
+
+DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
+LEGACY = DOLFINX_VERSION < (0, 7)
+
+
+def lagrange_space(mesh, degree: int, shape: tuple[int, ...] | None = None):
+    """Continuous Lagrange space of `degree`, scalar (shape None) or vector (shape=(2,))."""
+    if LEGACY:
+        if shape:
+            return dolfinx.fem.VectorFunctionSpace(mesh, ("CG", degree))
+        return dolfinx.fem.FunctionSpace(mesh, ("CG", degree))
+    return dolfinx.fem.functionspace(mesh, ("Lagrange", degree, shape) if shape else
+                                     ("Lagrange", degree))
+
+
+def model_to_mesh(model, comm, rank: int = 0, gdim: int = 2):
+    """gmsh model (living on `rank`) -> (mesh, cell_tags, facet_tags).
+
+    `dolfinx.io.gmshio.read_from_msh` is broken in Debian's 0.5 build (NameError), so meshes
+    are always merged into a gmsh model first and converted with this call.
+    """
+    from dolfinx.io import gmshio
+
+    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    if hasattr(out, "mesh"):  # dolfinx >= 0.10 returns a MeshData tuple
+        return out.mesh, out.cell_tags, out.facet_tags
+    return out[0], out[1], out[2]
+

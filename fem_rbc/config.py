@@ -1,0 +1,271 @@
+"""Case files: YAML -> frozen dataclasses, validated field by field.
+
+Case files are written in the dissertation's laboratory units (um, ms, cm/s, g/cm^3, g/(cm s),
+s^-1); the unit of each key is part of its name.  :mod:`fem_rbc.units` converts them to the code
+units (um, us, pg) when the run is set up.  Every unknown key, wrong type or out-of-range value
+raises :class:`ConfigError` with a one-line message naming the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_args, get_origin, get_type_hints
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A case-file problem; its message is one line naming the key."""
+
+
+def _f(default, doc: str, lo: float | None = None, hi: float | None = None,
+       lo_open: bool = False, choices: tuple | None = None, factory=None):
+    meta = {"doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices}
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class ChannelConfig:
+    length_um: float = _f(100.0, "channel length L (periodic direction) [um]", 0, 10000, True)
+    height_um: float = _f(10.0, "channel height H (wall to wall) [um]", 0, 1000, True)
+    points_per_10um: int = _f(64, "velocity grid points per 10 um (64 or 80 in the dissertation)",
+                              4, 400)
+
+
+@dataclass(frozen=True)
+class FluidConfig:
+    density_g_cm3: float = _f(1.0, "fluid density rho [g/cm^3]", 0, 100, True)
+    viscosity_g_cm_s: float = _f(0.012, "plasma viscosity mu_out [g/(cm s)]", 0, 100, True)
+    viscosity_ratio: float = _f(1.0, "lambda = mu_in/mu_out (only 1 is implemented so far)",
+                                1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class FlowConfig:
+    model: str = _f("stokes", "flow model: stokes (eq. 2.5, alpha=0) or unsteady_stokes "
+                    "(eq. 2.7, alpha=1)", choices=("stokes", "unsteady_stokes"))
+    drive: str = _f("poiseuille", "poiseuille (body force, fixed walls) or shear (moving walls)",
+                    choices=("poiseuille", "shear", "none"))
+    u_max_cm_s: float = _f(1.8, "centre-line velocity of the cell-free Poiseuille flow [cm/s]",
+                           0, 1000)
+    shear_rate_per_s: float = _f(500.0, "shear rate of the Couette drive [1/s]", 0, 1e6)
+    element: str = _f("taylor_hood", "velocity/pressure pair",
+                      choices=("taylor_hood", "p1_iso_p2"))
+    solver: str = _f("mumps", "linear solver: mumps (LU) or fieldsplit (Schur FGMRES)",
+                     choices=("mumps", "fieldsplit"))
+    initial: str = _f("rest", "initial fluid state for unsteady_stokes: rest or steady "
+                      "(the cell-free drive)", choices=("rest", "steady"))
+
+
+@dataclass(frozen=True)
+class TimeConfig:
+    dt_ms: float = _f(1e-5, "time step [ms]", 0, 1.0, True)
+    end_time_ms: float = _f(1e-4, "simulated time [ms]", 0, 1e4, True)
+    output_every: int = _f(10, "write fields / cell rows every this many steps", 1, 10**9)
+    checkpoint_every: int = _f(1000, "write a restart checkpoint every this many steps", 1, 10**9)
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    s_star: float = _f(0.7, "swelling ratio s* = s_e/(pi R0^2)", 0, 1, True)
+    center_um: tuple[float, float] = _f(None, "initial centroid (x, y) [um]",
+                                        factory=lambda: (50.0, 5.0))
+    angle_deg: float = _f(0.0, "initial inclination of the long axis [deg]", -180, 180)
+    n_nodes: int = _f(76, "membrane nodes N", 8, 2000)
+    r0_um: float = _f(2.8, "effective radius R0 of the initial circle [um]", 0, 100, True)
+    k_b_multiple: float = _f(1.0, "bending constant as a multiple of k_b = 5e-10", 0, 1e6, True)
+    k_l_multiple: float = _f(1.0, "stretch constant as a multiple of k_l = 5e-8", 0, 1e6, True)
+    k_s_multiple: float = _f(1.0, "area penalty as a multiple of k_s = 1e-5", 0, 1e6, True)
+
+
+@dataclass(frozen=True)
+class IBConfig:
+    kernel: str = _f("peskin4", "discrete delta (eq. 2.23 = peskin4)",
+                     choices=("peskin4", "roma3", "cosine4", "hat2"))
+    scheme: str = _f("euler", "position update: euler (eq. 2.25) or midpoint (2nd order)",
+                     choices=("euler", "midpoint"))
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    fields: bool = _f(True, "write fluid.xdmf (velocity, pressure as P1 time series)")
+    max_strain: float = _f(0.5, "stop (exit 3) if a spring strain |l-l0|/l0 exceeds this",
+                           0, 100, True)
+    max_area_change: float = _f(0.05, "stop (exit 3) if a cell area changes by this fraction",
+                                0, 10, True)
+
+
+@dataclass(frozen=True)
+class CaseConfig:
+    name: str = _f("case", "case name")
+    channel: ChannelConfig = _f(None, "channel geometry", factory=ChannelConfig)
+    fluid: FluidConfig = _f(None, "fluid properties", factory=FluidConfig)
+    flow: FlowConfig = _f(None, "flow model and drive", factory=FlowConfig)
+    time: TimeConfig = _f(None, "time stepping", factory=TimeConfig)
+    cells: tuple[CellConfig, ...] = _f(None, "the cells (may be empty)", factory=tuple)
+    ib: IBConfig = _f(None, "immersed-boundary coupling", factory=IBConfig)
+    output: OutputConfig = _f(None, "outputs and guards", factory=OutputConfig)
+
+
+# --- generic validation ---------------------------------------------------------------------
+
+def _range_text(meta: dict) -> str:
+    if meta.get("choices"):
+        return "one of " + ", ".join(map(str, meta["choices"]))
+    lo, hi = meta.get("lo"), meta.get("hi")
+    left = "(" if meta.get("lo_open") else "["
+    return f"a number in {left}{lo}, {hi}]"
+
+
+def _convert(value: Any, typ: Any, key: str, meta: dict) -> Any:
+    if dataclasses.is_dataclass(typ):
+        return _build(typ, value, key)
+    origin = get_origin(typ)
+    if origin is tuple:
+        args = get_args(typ)
+        if len(args) == 2 and args[1] is Ellipsis:
+            if not isinstance(value, list):
+                raise ConfigError(f"{key}: expected a list, got {type(value).__name__}")
+            return tuple(_convert(v, args[0], f"{key}[{i}]", meta) for i, v in enumerate(value))
+        if not isinstance(value, (list, tuple)) or len(value) != len(args):
+            raise ConfigError(f"{key}: expected a list of {len(args)} numbers, got {value!r}")
+        return tuple(_convert(v, a, f"{key}[{i}]", {"lo": None}) for i, (v, a) in
+                     enumerate(zip(value, args)))
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if typ is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected {_range_text(meta) if meta.get('choices') else 'a string'}"
+                              f", got {value!r}")
+        if meta.get("choices") and value not in meta["choices"]:
+            raise ConfigError(f"{key}: {value!r} is not allowed; expected {_range_text(meta)}")
+        return value
+    if typ in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: expected a number, got {value!r}")
+        if typ is int and not float(value).is_integer():
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{key}: must be finite, got {value!r}")
+        lo, hi = meta.get("lo"), meta.get("hi")
+        if lo is not None and (value < lo or (meta.get("lo_open") and value == lo) or
+                               (hi is not None and value > hi)):
+            raise ConfigError(f"{key}: {value!r} is out of range; expected {_range_text(meta)}")
+        return typ(value)
+    raise TypeError(f"unsupported config type {typ}")  # pragma: no cover
+
+
+def _build(cls, data: Any, prefix: str):
+    where = prefix or "case file"
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping of keys, got {type(data).__name__}")
+    hints = get_type_hints(cls)
+    names = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        key = f"{prefix}.{unknown[0]}" if prefix else str(unknown[0])
+        raise ConfigError(f"{key}: unknown key; allowed keys here: {', '.join(names)}")
+    kwargs = {}
+    for name, value in data.items():
+        key = f"{prefix}.{name}" if prefix else name
+        kwargs[name] = _convert(value, hints[name], key, dict(names[name].metadata))
+    return cls(**kwargs)
+
+
+def from_dict(data: Any) -> CaseConfig:
+    cfg = _build(CaseConfig, data, "")
+    check_consistency(cfg)
+    return cfg
+
+
+def load(path: str | Path, overrides: list[str] | None = None) -> CaseConfig:
+    """Read and validate a case file; `overrides` are "section.key=value" strings (--set)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: case file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark else ""
+        raise ConfigError(f"{path}: not valid YAML{where}") from None
+    if data is None:
+        raise ConfigError(f"{path}: the case file is empty")
+    for item in overrides or []:
+        apply_override(data, item)
+    return from_dict(data)
+
+
+def apply_override(data: dict, item: str) -> None:
+    """Apply one "a.b=value" override (value parsed as YAML) to the raw mapping."""
+    if "=" not in item:
+        raise ConfigError(f"--set {item}: expected section.key=value")
+    key, raw = item.split("=", 1)
+    parts = key.strip().split(".")
+    node = data
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"--set {key}: {p} is not a section")
+    node[parts[-1]] = yaml.safe_load(raw)
+
+
+def to_dict(cfg) -> dict:
+    """Plain mapping of a config (for writing the resolved case)."""
+    out = dataclasses.asdict(cfg)
+
+    def fix(v):
+        if isinstance(v, tuple):
+            return [fix(x) for x in v]
+        if isinstance(v, dict):
+            return {k: fix(x) for k, x in v.items()}
+        return v
+
+    return fix(out)
+
+
+def check_consistency(cfg: CaseConfig) -> None:
+    """Cross-field checks: grid fits the channel, cells fit inside and do not overlap."""
+    ch = cfg.channel
+    h = 10.0 / ch.points_per_10um
+    for name, extent in (("length_um", ch.length_um), ("height_um", ch.height_um)):
+        steps = extent / h
+        if abs(steps - round(steps)) > 1e-6 or round(steps) % 2 or round(steps) < 8:
+            raise ConfigError(f"channel.{name}: {extent} um must be an even number (>= 8) of grid "
+                              f"steps h = 10/{ch.points_per_10um} um (it is {steps:.4g} steps)")
+    if cfg.time.end_time_ms < cfg.time.dt_ms:
+        raise ConfigError(f"time.end_time_ms: {cfg.time.end_time_ms} is shorter than one step "
+                          f"dt_ms = {cfg.time.dt_ms}; expected end_time_ms >= dt_ms")
+    boxes = []
+    for k, c in enumerate(cfg.cells):
+        key = f"cells[{k}]"
+        r = c.r0_um
+        if 2 * r >= ch.height_um - 4 * h:
+            raise ConfigError(f"{key}.r0_um: a cell of radius {r} um does not fit in a channel of "
+                              f"height {ch.height_um} um; expected r0_um < {(ch.height_um - 4*h)/2:.3g}")
+        if r / h < 4:
+            raise ConfigError(f"{key}.r0_um: resolution too coarse for the kernel support: "
+                              f"R0/h = {r / h:.3g}; expected channel.points_per_10um >= "
+                              f"{math.ceil(40 / r)}")
+        x, y = c.center_um
+        if not (0.0 <= y <= ch.height_um):
+            raise ConfigError(f"{key}.center_um: y = {y} is outside the channel [0, {ch.height_um}]")
+        # conservative: the cell lies within its circumscribed circle of radius R0
+        if y - r < 2 * h or y + r > ch.height_um - 2 * h:
+            raise ConfigError(f"{key}.center_um: the cell (radius {r} um) at y = {y} overlaps a "
+                              f"wall; expected {r + 2*h:.3g} <= y <= {ch.height_um - r - 2*h:.3g}")
+        for j, (xo, yo, ro) in enumerate(boxes):
+            dx = (x - xo + ch.length_um / 2) % ch.length_um - ch.length_um / 2
+            if math.hypot(dx, y - yo) < r + ro + 2 * h:
+                raise ConfigError(f"{key}.center_um: cell {k} overlaps cell {j}; centres must be "
+                                  f"at least R0 + R0' + 2h = {r + ro + 2*h:.3g} um apart")
+        boxes.append((x, y, r))

@@ -1,0 +1,199 @@
+"""Stationary and non-stationary Stokes in the periodic channel (eqs. 2.5-2.8, scheme 2.40).
+
+    alpha rho (u^{n+1} - u^n)/dt - mu Lap u^{n+1} + grad p^{n+1} = f,   div u^{n+1} = 0,
+
+alpha = 0: stationary Stokes (eq. 2.5-2.6), alpha = 1: non-stationary Stokes (eq. 2.7-2.8),
+backward Euler.  The bilinear forms are plain UFL; dolfinx assembles them once, the constraint
+reduction K (periodicity, walls, P1-iso-P2 pressure; :mod:`fem_rbc.flow.constraints`) is applied
+with scipy.sparse, and the reduced saddle-point matrix is factorised once (MUMPS) for the given
+(dt, mu).  A step then costs two sparse mat-vecs and one back-substitution; no FE assembly.
+
+Parallel runs (mpirun) assemble the forms distributed over the ranks, then gather the matrices
+on rank 0, which factorises and solves; the solution is broadcast.  For the 2D channels of this
+project (<= 1e6 unknowns) a single-rank direct solve is the fastest choice; the ``fieldsplit``
+option is the iterative alternative (Schur-complement preconditioned FGMRES).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import dolfinx.fem
+import dolfinx.fem.petsc
+import numpy as np
+import scipy.sparse as sp
+import ufl
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from fem_rbc.flow.constraints import Reduction, build_reduction
+from fem_rbc.flow.spaces import FlowSpaces, trial_test
+
+SOLVERS = ("mumps", "fieldsplit")
+
+
+@dataclass(frozen=True)
+class StokesParams:
+    """Physical and numerical parameters of one Stokes operator (code units, see fem_rbc.units).
+
+    mu: viscosity; rho: density; alpha: 0 stationary, 1 non-stationary; dt: time step (only
+    used when alpha = 1); u_bottom/u_top: x-velocity of the walls y = 0 / y = H;
+    body_force: constant f_p (force per volume), e.g. the Poiseuille pressure gradient.
+    """
+
+    mu: float
+    rho: float = 1.0
+    alpha: int = 0
+    dt: float = 1.0
+    u_bottom: float = 0.0
+    u_top: float = 0.0
+    body_force: tuple[float, float] = (0.0, 0.0)
+    solver: str = "mumps"
+    rtol: float = 1e-10
+
+
+def _to_scipy(A: PETSc.Mat, comm: MPI.Comm) -> sp.csr_matrix | None:
+    """Gather a distributed PETSc AIJ matrix into one scipy CSR matrix on rank 0."""
+    indptr, indices, data = A.getValuesCSR()
+    parts = comm.gather((indptr, indices, data), root=0)
+    if comm.rank != 0:
+        return None
+    blocks = [sp.csr_matrix((d, j, p), shape=(len(p) - 1, A.getSize()[1])) for p, j, d in parts]
+    return sp.vstack(blocks).tocsr()
+
+
+def assemble_scipy(form, comm: MPI.Comm) -> sp.csr_matrix | None:
+    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(form))
+    A.assemble()
+    out = _to_scipy(A, comm)
+    A.destroy()
+    return out
+
+
+def _petsc_matrix(A: sp.csr_matrix) -> PETSc.Mat:
+    A = A.tocsr()
+    A.sort_indices()
+    return PETSc.Mat().createAIJ(
+        size=A.shape, csr=(A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType),
+                           A.data), comm=PETSc.COMM_SELF)
+
+
+class StokesSolver:
+    """Factorised generalised Stokes operator of scheme 2.40 on a periodic channel.
+
+    ``solve(f_load, u_prev)`` returns full velocity and pressure vectors (global dof order of
+    ``spaces``, identical on all ranks).  ``f_load`` is a load vector on the velocity dofs (the
+    FE right-hand side (f_B, v), e.g. spread immersed-boundary forces); the constant body force
+    of ``params`` is added internally.
+    """
+
+    def __init__(self, spaces: FlowSpaces, params: StokesParams, comm: MPI.Comm = MPI.COMM_WORLD):
+        if params.solver not in SOLVERS:
+            raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
+        self.spaces, self.params, self.comm = spaces, params, comm
+        self.timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        self.red: Reduction = build_reduction(spaces, params.u_bottom, params.u_top)
+        u, v, p, q = trial_test(spaces)
+        dx = ufl.dx
+        mats = {
+            "A": ufl.inner(ufl.grad(u), ufl.grad(v)) * dx,
+            "M": ufl.inner(u, v) * dx,
+            "B": -q * ufl.div(u) * dx,
+            "Mp": p * q * dx,
+        }
+        self.mat = {k: assemble_scipy(f, comm) for k, f in mats.items()}
+        self.timings["assemble_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.ksp = None
+        if comm.rank == 0:
+            self._setup_rank0()
+        self.timings["factor_s"] = time.perf_counter() - t0
+
+    # --- rank-0 linear algebra -------------------------------------------------------------
+    def _setup_rank0(self) -> None:
+        prm, red, m = self.params, self.red, self.mat
+        self.c_mass = prm.alpha * prm.rho / prm.dt
+        S_uu = prm.mu * m["A"] + self.c_mass * m["M"]
+        Kt = red.K_u.T.tocsr()
+        self.Kt = Kt
+        self.KtM = (Kt @ m["M"]).tocsr()
+        A_r = (Kt @ S_uu @ red.K_u).tocsr()
+        B_r = (red.K_p.T @ m["B"] @ red.K_u).tocsr()
+        self.n_ur, self.n_pr = A_r.shape[0], B_r.shape[0]
+        S = sp.bmat([[A_r, B_r.T], [B_r, None]], format="csr")
+        self.const_u = Kt @ (S_uu @ red.g)
+        self.const_p = red.K_p.T @ (m["B"] @ red.g)
+        fb = np.zeros(self.spaces.n_u)
+        fb[0::2], fb[1::2] = prm.body_force
+        self.body_load = m["M"] @ fb
+        self.p_weight = m["Mp"] @ np.ones(self.spaces.n_p)
+        self.p_weight /= self.p_weight.sum()
+        self.S = _petsc_matrix(S)
+        self.ksp = self._make_ksp()
+        self.x, self.b = self.S.createVecs()
+
+    def _make_ksp(self) -> PETSc.KSP:
+        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        ksp.setOperators(self.S)
+        pc = ksp.getPC()
+        if self.params.solver == "mumps":
+            ksp.setType("preonly")
+            pc.setType("lu")
+            pc.setFactorSolverType("mumps")
+        else:
+            ksp.setType("fgmres")
+            ksp.setTolerances(rtol=self.params.rtol, atol=0.0, max_it=500)
+            ksp.setGMRESRestart(200)
+            pc.setType("fieldsplit")
+            is_u = PETSc.IS().createStride(self.n_ur, 0, 1, comm=PETSc.COMM_SELF)
+            is_p = PETSc.IS().createStride(self.n_pr, self.n_ur, 1, comm=PETSc.COMM_SELF)
+            pc.setFieldSplitIS(("u", is_u), ("p", is_p))
+            pc.setFieldSplitType(PETSc.PC.CompositeType.SCHUR)
+            pc.setFieldSplitSchurFactType(PETSc.PC.SchurFactType.UPPER)
+            pc.setFieldSplitSchurPreType(PETSc.PC.SchurPreType.SELFP)
+            pc.setUp()
+            ksp_u, ksp_p = pc.getFieldSplitSubKSP()
+            ksp_u.setType("preonly")
+            ksp_u.getPC().setType("lu")  # velocity block: one sparse Cholesky-type factor
+            ksp_p.setType("preonly")
+            ksp_p.getPC().setType("jacobi")
+        ksp.setUp()
+        return ksp
+
+    def solve(self, f_load: np.ndarray | None = None,
+              u_prev: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """One solve of scheme 2.40; returns (u_full, p_full) with mean(p) = 0 (L^2_0h)."""
+        n_u, n_p = self.spaces.n_u, self.spaces.n_p
+        u = np.empty(n_u)
+        p = np.empty(n_p)
+        if self.comm.rank == 0:
+            load = self.body_load if f_load is None else self.body_load + f_load
+            rhs_u = self.Kt @ load - self.const_u
+            if self.c_mass and u_prev is not None:
+                rhs_u += self.c_mass * (self.KtM @ u_prev)
+            b = self.b.getArray()
+            b[: self.n_ur] = rhs_u
+            b[self.n_ur:] = -self.const_p
+            self.ksp.solve(self.b, self.x)
+            if self.ksp.getConvergedReason() < 0:
+                raise RuntimeError(f"Stokes solve failed (KSP reason {self.ksp.getConvergedReason()})")
+            x = self.x.getArray()
+            u[:] = self.red.K_u @ x[: self.n_ur] + self.red.g
+            p[:] = self.red.K_p @ x[self.n_ur:]
+            p -= self.p_weight @ p
+        if self.comm.size > 1:
+            self.comm.Bcast(u, root=0)
+            self.comm.Bcast(p, root=0)
+        return u, p
+
+    def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
+        """(n_nodes, 2) velocity at the lattice nodes (node = j*nx + i) from a full vector."""
+        return u_full[self.red.lattice_dof]
+
+    def lattice_load(self, b_node: np.ndarray) -> np.ndarray:
+        """Full load vector from a per-lattice-node load (n_nodes, 2) (put on master dofs)."""
+        out = np.zeros(self.spaces.n_u)
+        out[self.red.lattice_dof.ravel()] = b_node.ravel()
+        return out

@@ -1,0 +1,1 @@
+"""Tests of the analytic references and steady-state detection."""

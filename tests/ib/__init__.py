@@ -1,0 +1,1 @@
+"""Tests of the immersed-boundary kernels and lattice transfer operators."""
