@@ -68,6 +68,9 @@ class TimeConfig:
     end_time_ms: float = _f(1e-4, "simulated time [ms]", 0, 1e4, True)
     output_every: int = _f(10, "write fields / cell rows every this many steps", 1, 10**9)
     checkpoint_every: int = _f(1000, "write a restart checkpoint every this many steps", 1, 10**9)
+    stop_when_steady: bool = _f(False, "end the run once the inclination angle is steady")
+    steady_window_strain: float = _f(1.0, "steady: window length in units of strain", 0, 1e3, True)
+    steady_tol_deg: float = _f(0.1, "steady: max angle change over the window [deg]", 0, 90, True)
 
 
 @dataclass(frozen=True)
@@ -234,7 +237,9 @@ def to_dict(cfg) -> dict:
 
 
 def check_consistency(cfg: CaseConfig) -> None:
-    """Cross-field checks: grid fits the channel, cells fit inside and do not overlap."""
+    """Cross-field checks that need no geometry code: the grid fits the channel, the time span
+    holds a step, cells are resolved and centred inside.  Wall contact and overlap of the actual
+    cell shapes are checked when the cells are built (fem_rbc.scene.build_cells)."""
     ch = cfg.channel
     h = 10.0 / ch.points_per_10um
     for name, extent in (("length_um", ch.length_um), ("height_um", ch.height_um)):
@@ -245,7 +250,6 @@ def check_consistency(cfg: CaseConfig) -> None:
     if cfg.time.end_time_ms < cfg.time.dt_ms:
         raise ConfigError(f"time.end_time_ms: {cfg.time.end_time_ms} is shorter than one step "
                           f"dt_ms = {cfg.time.dt_ms}; expected end_time_ms >= dt_ms")
-    boxes = []
     for k, c in enumerate(cfg.cells):
         key = f"cells[{k}]"
         r = c.r0_um
@@ -256,16 +260,6 @@ def check_consistency(cfg: CaseConfig) -> None:
             raise ConfigError(f"{key}.r0_um: resolution too coarse for the kernel support: "
                               f"R0/h = {r / h:.3g}; expected channel.points_per_10um >= "
                               f"{math.ceil(40 / r)}")
-        x, y = c.center_um
+        _, y = c.center_um
         if not (0.0 <= y <= ch.height_um):
             raise ConfigError(f"{key}.center_um: y = {y} is outside the channel [0, {ch.height_um}]")
-        # conservative: the cell lies within its circumscribed circle of radius R0
-        if y - r < 2 * h or y + r > ch.height_um - 2 * h:
-            raise ConfigError(f"{key}.center_um: the cell (radius {r} um) at y = {y} overlaps a "
-                              f"wall; expected {r + 2*h:.3g} <= y <= {ch.height_um - r - 2*h:.3g}")
-        for j, (xo, yo, ro) in enumerate(boxes):
-            dx = (x - xo + ch.length_um / 2) % ch.length_um - ch.length_um / 2
-            if math.hypot(dx, y - yo) < r + ro + 2 * h:
-                raise ConfigError(f"{key}.center_um: cell {k} overlaps cell {j}; centres must be "
-                                  f"at least R0 + R0' + 2h = {r + ro + 2*h:.3g} um apart")
-        boxes.append((x, y, r))

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
 from .model import SpringParams, membrane_energy, membrane_forces, params_for_ring, signed_area
 
@@ -76,7 +77,8 @@ K_S_OVER_K_B = 2.0e4
 
 _S_STAR_ONE_TOL = 1e-12
 _MAX_DS = 0.02
-_FORCE_TOL = 1e-11  # max |F| at R0 = 1, k_b = 1
+_FORCE_TOL = 1e-11  # max |F| at R0 = 1, k_b = 1, N = 76 (scaled with N^2: the force scale)
+_MAX_STEP = 0.2  # largest Newton displacement of a node, in units of l0
 _MAX_NEWTON = 200
 
 
@@ -102,16 +104,35 @@ def _fd_hessian(X: NDArray[np.float64], p: SpringParams, h: float = 1e-6) -> NDA
     return 0.5 * (H + H.T)
 
 
-def _newton(X: NDArray[np.float64], p: SpringParams) -> NDArray[np.float64]:
-    """Damped (saddle-free) Newton minimisation of ``E_l + E_b + Gamma_s`` for one cell."""
+def _newton(X: NDArray[np.float64], p: SpringParams, tol: float) -> NDArray[np.float64]:
+    """Damped (saddle-free) Newton minimisation of ``E_l + E_b + Gamma_s`` for one cell.
+
+    Step ``-sum_k (v_k . grad) v_k / |lambda_k|`` over the Hessian eigenpairs (rigid null space
+    dropped), capped at ``_MAX_STEP * l0`` per node so that the iteration follows the branch it
+    starts on, then halved until the energy does not increase. Stops at ``max |F| < tol``, or when
+    round-off stalls the residual below ``1e3 tol``.
+    """
+    l0 = float(np.asarray(p.l0))
+    best = np.inf
+    stalled = 0
     for _ in range(_MAX_NEWTON):
         g = -membrane_forces(X, p).ravel()
-        if np.abs(g).max() < _FORCE_TOL:
+        res = float(np.abs(g).max())
+        if res < tol:
             return X
+        if res < 0.5 * best:
+            best, stalled = res, 0
+        else:
+            stalled += 1
+            if stalled >= 5 and res < 1e3 * tol:
+                return X
         w, V = np.linalg.eigh(_fd_hessian(X, p))
         wa = np.abs(w)
         keep = wa > 1e-9 * wa.max()
         step = -(V[:, keep] @ ((V[:, keep].T @ g) / wa[keep])).reshape(X.shape)
+        big = float(np.sqrt((step**2).sum(axis=1)).max())
+        if big > _MAX_STEP * l0:
+            step *= _MAX_STEP * l0 / big
         e0 = float(membrane_energy(X, p))
         a = 1.0
         while float(membrane_energy(X + a * step, p)) > e0 + 1e-15 * abs(e0) and a > 1e-8:
@@ -165,12 +186,36 @@ def generate_shape(
         return P0
     s_poly = float(signed_area(P0)) / np.pi
     n_steps = max(1, int(np.ceil(abs(s_poly - s_star) / _MAX_DS)))
-    X = P0 * np.array([1.01, 1.0 / 1.01])
-    for s in np.linspace(s_poly, s_star, n_steps + 1)[1:]:
+    targets = np.linspace(s_poly, s_star, n_steps + 1)[1:]
+    X = _start_ellipse(n, float(targets[0])) if s_star < s_poly else P0.copy()
+    tol = _FORCE_TOL * max(1.0, (n / 76.0) ** 2)
+    for s in targets:
         p = params_for_ring(n, 1.0, float(s), k_l_over_k_b, 1.0, k_s_over_k_b)
-        X = _newton(X, p)
+        X = _newton(X, p, tol)
         X = _symmetrise(X)
     return _centre(X)
+
+
+def _start_ellipse(n: int, s_star: float) -> NDArray[np.float64]:
+    """Polygon inscribed in an ellipse elongated along x (node 0 on +x), with the area
+    ``s_star * pi`` and the perimeter of the initial unit ``n``-gon: the buckled branch that the
+    continuation then follows (a nearly round start could buckle either way)."""
+    t = 2.0 * np.pi * np.arange(n) / n
+    unit = np.stack([np.cos(t), np.sin(t)], axis=-1)
+    L0 = 2.0 * n * np.sin(np.pi / n)
+    area1 = 0.5 * n * np.sin(2.0 * np.pi / n)  # inscribed polygon of the unit circle
+
+    def shape(q: float) -> NDArray[np.float64]:
+        b = np.sqrt(s_star * np.pi / (area1 * q))
+        return unit * np.array([q * b, b])
+
+    def excess(q: float) -> float:
+        d = np.diff(np.vstack([shape(q), shape(q)[:1]]), axis=0)
+        return float(np.hypot(d[:, 0], d[:, 1]).sum()) - L0
+
+    if excess(1.0) >= 0.0:  # area already small enough at the round shape (not expected)
+        return shape(1.0)
+    return shape(brentq(excess, 1.0, 50.0, xtol=1e-12))
 
 
 def _cache_file(s_star: float, n: int, kl: float, ks: float) -> Path:

@@ -1,0 +1,130 @@
+"""`fem-rbc plot DIR`: pictures of a finished (or crashed) run, from its files only.
+
+Reads cells.csv, frames.npy/frames_t.npy and fluid_lattice.npz; writes
+trajectories.png (centroid y against x and t), inclination.png (theta against strain/time),
+shapes.png (membrane snapshots) and render.png (pyvista offscreen: velocity magnitude with the
+cell outlines; matplotlib fallback if pyvista cannot render).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def read_cells_csv(path: Path) -> dict[str, np.ndarray]:
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    data = np.atleast_1d(data)
+    return {k: data[k] for k in data.dtype.names}
+
+
+def plot_run(folder: Path) -> list[Path]:
+    folder = Path(folder)
+    out: list[Path] = []
+    summary = json.loads((folder / "summary.json").read_text()) if (folder / "summary.json").exists() else {}
+    L, H = summary.get("channel_um", [None, None])
+    if (folder / "cells.csv").exists():
+        c = read_cells_csv(folder / "cells.csv")
+        cells = np.unique(c["cell"]).astype(int)
+        fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
+        for k in cells:
+            m = c["cell"] == k
+            ax[0].plot(c["t"][m], c["yc"][m], label=f"cell {k}")
+            ax[1].plot(c["xc"][m], c["yc"][m])
+        ax[0].set(xlabel="t [ms]", ylabel="y_c [um]", title="centroid height")
+        ax[1].set(xlabel="x_c [um] (unwrapped)", ylabel="y_c [um]", title="trajectory")
+        if H:
+            for a in ax:
+                a.set_ylim(0, H)
+        ax[0].legend()
+        fig.tight_layout()
+        out.append(_save(fig, folder / "trajectories.png"))
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        xaxis = "strain" if np.any(c["strain"] > 0) else "t"
+        for k in cells:
+            m = c["cell"] == k
+            ax.plot(c[xaxis][m], c["theta_deg"][m], label=f"cell {k}")
+        angle = summary.get("steady_angle_deg")
+        if angle is not None:
+            ax.axhline(angle, ls="--", c="k", lw=0.8, label=f"steady {angle:.2f} deg")
+        ax.set(xlabel="strain" if xaxis == "strain" else "t [ms]", ylabel="inclination [deg]")
+        ax.legend()
+        fig.tight_layout()
+        out.append(_save(fig, folder / "inclination.png"))
+    frames = _frames(folder)
+    if frames is not None:
+        t, X = frames
+        picks = np.unique(np.linspace(0, len(t) - 1, min(6, len(t))).astype(int))
+        fig, ax = plt.subplots(figsize=(10, 3))
+        for n, i in enumerate(picks):
+            for cell in X[i]:
+                ring = np.vstack([cell, cell[:1]])
+                ax.plot(ring[:, 0], ring[:, 1], color=plt.cm.viridis(n / max(len(picks) - 1, 1)),
+                        lw=1)
+                ax.plot(cell[0, 0], cell[0, 1], "o", ms=3, color="r")
+        if H:
+            ax.axhline(0, c="k")
+            ax.axhline(H, c="k")
+        ax.set_aspect("equal")
+        ax.set(xlabel="x [um]", ylabel="y [um]", title="membrane snapshots (red: marked node)")
+        fig.tight_layout()
+        out.append(_save(fig, folder / "shapes.png"))
+    if (folder / "fluid_lattice.npz").exists():
+        out.append(render(folder, frames))
+    return out
+
+
+def _frames(folder: Path):
+    f, ft = folder / "frames.npy", folder / "frames_t.npy"
+    if f.exists() and ft.exists():
+        return np.load(ft), np.load(f)
+    return None
+
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def render(folder: Path, frames=None) -> Path:
+    """Velocity magnitude of the final state with the cell outlines (pyvista offscreen)."""
+    d = np.load(folder / "fluid_lattice.npz")
+    u, h = d["u"], float(d["h"])
+    ny1, nx, _ = u.shape
+    speed = np.linalg.norm(u, axis=2)
+    path = folder / "render.png"
+    outlines = [] if frames is None else list(frames[1][-1])
+    try:
+        import pyvista as pv
+
+        pv.OFF_SCREEN = True
+        grid = pv.ImageData(dimensions=(nx, ny1, 1), spacing=(h, h, 1.0)) \
+            if hasattr(pv, "ImageData") else pv.UniformGrid(dims=(nx, ny1, 1), spacing=(h, h, 1))
+        grid.point_data["|u| [m/s]"] = speed.ravel()
+        pl = pv.Plotter(off_screen=True, window_size=(1400, 500))
+        pl.add_mesh(grid, scalars="|u| [m/s]", cmap="viridis")
+        L = nx * h
+        for cell in outlines:
+            x = np.mod(cell[:, 0], L)
+            pts = np.c_[x, cell[:, 1], np.full(len(x), 0.01)]
+            pts = np.vstack([pts, pts[:1]])
+            pl.add_lines(pts, color="white", width=3, connected=True)
+        pl.view_xy()
+        pl.camera.zoom(1.3)
+        pl.screenshot(str(path))
+        pl.close()
+    except Exception:  # no GL available: fall back to matplotlib
+        fig, ax = plt.subplots(figsize=(10, 3))
+        im = ax.imshow(speed, origin="lower", extent=(0, nx * h, 0, (ny1 - 1) * h))
+        for cell in outlines:
+            ax.plot(np.mod(cell[:, 0], nx * h), cell[:, 1], "w.", ms=2)
+        fig.colorbar(im, ax=ax, label="|u| [m/s]")
+        _save(fig, path)
+    return path

@@ -1,0 +1,97 @@
+"""Command line: fem-rbc run | info | plot | shapes  (also `python -m fem_rbc`).
+
+Exit codes: 0 success, 2 bad input (one-line message, nothing written), 3 numerical instability
+(message with step, time and likely cause; the last good checkpoint is kept).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+EXIT_BAD_INPUT, EXIT_UNSTABLE = 2, 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="fem-rbc", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a case file")
+    r.add_argument("case")
+    r.add_argument("--out", required=True, help="results folder")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case-file value (repeatable)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    g.add_argument("--overwrite", action="store_true", help="replace an existing results folder")
+    i = sub.add_parser("info", help="print resolved parameters and groups, run nothing")
+    i.add_argument("case")
+    i.add_argument("--set", action="append", default=[])
+    p = sub.add_parser("plot", help="plots and a render from a results folder")
+    p.add_argument("dir")
+    s = sub.add_parser("shapes", help="draw the reference shapes for s* = 0.481 ... 1.0")
+    s.add_argument("--out", default="reference_shapes.png")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    logging.getLogger().setLevel(logging.WARNING)  # silence the JIT compiler's INFO lines
+    from fem_rbc.config import ConfigError, load
+
+    try:
+        if args.command == "run":
+            cfg = load(args.case, args.set)
+            return _run(cfg, args)
+        if args.command == "info":
+            from fem_rbc.info import case_info
+
+            print(json.dumps(case_info(load(args.case, args.set)), indent=2))
+            return 0
+        if args.command == "plot":
+            from fem_rbc.analysis.plots import plot_run
+
+            for path in plot_run(Path(args.dir)):
+                print(path)
+            return 0
+        if args.command == "shapes":
+            from fem_rbc.analysis.shape_plots import plot_reference_shapes
+
+            plot_reference_shapes(args.out)
+            print(args.out)
+            return 0
+    except ConfigError as exc:
+        print(f"fem-rbc: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 1
+
+
+def _run(cfg, args) -> int:
+    from mpi4py import MPI
+
+    from fem_rbc.io.run_folder import OutputExistsError
+    from fem_rbc.run import run_case
+
+    mode = "resume" if args.resume else "overwrite" if args.overwrite else "new"
+    try:
+        result = run_case(cfg, args.out, mode)
+    except OutputExistsError as exc:
+        print(f"fem-rbc: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if MPI.COMM_WORLD.rank == 0:
+        s = result.summary
+        if result.status == "unstable":
+            print(f"fem-rbc: {result.message}", file=sys.stderr)
+        else:
+            angle = s.get("steady_angle_deg")
+            print(f"fem-rbc: {result.status} after {s['steps']} steps in {s['wall_time_s']:.1f} s "
+                  f"({1e3 * s['time_per_step_s']:.2f} ms/step)"
+                  + (f"; steady angle {angle:.2f} deg" if angle is not None else "")
+                  + f"; results in {args.out}")
+    return EXIT_UNSTABLE if result.status == "unstable" else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+"""`fem-rbc info`: what a case will do, before anything runs (no mesh is built)."""
+
+from __future__ import annotations
+
+from fem_rbc import config as cfgmod
+from fem_rbc import scene
+from fem_rbc.run import stable_dt_estimate
+
+
+def case_info(cfg: cfgmod.CaseConfig) -> dict:
+    ph = scene.physics(cfg)
+    grid = scene.grid_of(cfg)
+    nx, ny = grid.nx, grid.ny
+    n_vel = 2 * nx * (ny - 1)  # free velocity unknowns on the lattice
+    n_p = (nx // 2) * (ny // 2 + 1) - 1
+    info = {
+        "case": cfg.name,
+        "resolved": cfgmod.to_dict(cfg),
+        "code_units": {"rho": ph.rho, "mu": ph.mu, "dt_us": ph.dt, "f_x": ph.f_x,
+                       "u_walls": [ph.u_bottom, ph.u_top], "shear_rate_per_us": ph.shear_rate},
+        "groups": scene.dimensionless_groups(cfg, ph),
+        "mesh": {"lattice": [nx, ny], "h_um": grid.h, "element": cfg.flow.element,
+                 "reduced_unknowns": n_vel + n_p},
+        "steps": ph.n_steps,
+    }
+    if cfg.cells:
+        est = stable_dt_estimate(cfg)
+        info["stability"] = {"estimated_max_dt_us": est, "dt_us": ph.dt,
+                             "dt_over_limit": ph.dt / est,
+                             "steps_per_unit_strain": (1 / ph.shear_rate / ph.dt)
+                             if ph.shear_rate else None}
+        scene.build_cells(cfg)  # wall / overlap checks
+    return info

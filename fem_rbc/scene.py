@@ -1,0 +1,136 @@
+"""From a validated case to everything a run needs: physics in code units, groups, cells.
+
+Data flows one way: CaseConfig -> Physics (code units) -> mesh/spaces -> Stokes operator ->
+cells (reference shapes placed in the channel) -> stepper.  Nothing here writes files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem_rbc import units
+from fem_rbc.config import CaseConfig, ConfigError
+from fem_rbc.membrane import model, shapes
+from fem_rbc.mesh import ChannelGrid
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The case in code units (um, us, pg; see fem_rbc.units)."""
+
+    rho: float
+    mu: float
+    dt: float
+    n_steps: int
+    alpha: int  # 0 stationary, 1 non-stationary Stokes
+    f_x: float  # Poiseuille body force (force per volume)
+    u_bottom: float
+    u_top: float
+    shear_rate: float  # Couette shear rate, or Poiseuille wall shear rate
+    u_ref: float  # u_max of the cell-free drive (Poiseuille) or wall speed (shear)
+
+
+def physics(cfg: CaseConfig) -> Physics:
+    rho = units.from_cgs(cfg.fluid.density_g_cm3, "density")
+    mu = units.from_cgs(cfg.fluid.viscosity_g_cm_s, "viscosity")
+    dt = cfg.time.dt_ms * 1e3
+    n_steps = max(1, int(round(cfg.time.end_time_ms / cfg.time.dt_ms)))
+    H = cfg.channel.height_um
+    f_x = u_bottom = u_top = shear = u_ref = 0.0
+    if cfg.flow.drive == "poiseuille":
+        u_ref = units.from_cgs(cfg.flow.u_max_cm_s, "velocity")
+        f_x = units.poiseuille_body_force(u_ref, H, mu)
+        shear = units.poiseuille_wall_shear_rate(u_ref, H)
+    elif cfg.flow.drive == "shear":
+        shear = units.from_si(cfg.flow.shear_rate_per_s, "shear_rate")
+        u_ref = units.couette_wall_speed(shear, H)
+        u_bottom, u_top = -u_ref, u_ref
+    alpha = 0 if cfg.flow.model == "stokes" else 1
+    return Physics(rho, mu, dt, n_steps, alpha, f_x, u_bottom, u_top, shear, u_ref)
+
+
+def grid_of(cfg: CaseConfig) -> ChannelGrid:
+    return ChannelGrid(cfg.channel.length_um, cfg.channel.height_um, cfg.channel.points_per_10um)
+
+
+def dimensionless_groups(cfg: CaseConfig, ph: Physics) -> dict[str, float | None]:
+    """Re, Ca, confinement R0/w, s*, lambda, Phi as chapters 3-4 define them.
+
+    Re = rho U H/mu with U = wall-speed difference x ... : for shear, U = shear_rate * H (§3.1,
+    "U = gamma x L" with L the channel width); for Poiseuille the dissertation's quoted values
+    use the mean velocity 2/3 u_max (see fem_rbc.units).  Ca = mu G R0^3/B with B = k_b l0/4.
+    """
+    H = cfg.channel.height_um
+    if cfg.flow.drive == "shear":
+        U = ph.shear_rate * H
+    else:
+        U = units.poiseuille_mean_velocity(ph.u_ref)
+    groups: dict[str, float | None] = {"Re": units.reynolds(ph.rho, U, H, ph.mu)}
+    if cfg.cells:
+        c = cfg.cells[0]
+        k = units.dissertation_membrane_constants(c.k_b_multiple)
+        l0 = 2 * c.r0_um * math.sin(math.pi / c.n_nodes)
+        B = units.bending_modulus(k.k_b, l0)
+        groups.update(Ca=units.capillary(ph.mu, ph.shear_rate, c.r0_um, B),
+                      confinement=units.confinement(c.r0_um, H / 2), s_star=c.s_star)
+    else:
+        groups.update(Ca=None, confinement=None, s_star=None)
+    groups.update(lam=cfg.fluid.viscosity_ratio, Phi=0.0)
+    return groups
+
+
+@dataclass
+class Cells:
+    """Initial membrane positions X (n_cells, N, 2), unwrapped, and their spring parameters."""
+
+    X: np.ndarray
+    params: model.SpringParams
+    s_star: np.ndarray
+
+
+def build_cells(cfg: CaseConfig) -> Cells | None:
+    """Place the reference shapes; reject cells that reach a wall or overlap (ConfigError)."""
+    if not cfg.cells:
+        return None
+    n = {c.n_nodes for c in cfg.cells}
+    if len(n) > 1:
+        raise ConfigError(f"cells[*].n_nodes: all cells must have the same N, got {sorted(n)}")
+    h = 10.0 / cfg.channel.points_per_10um
+    H, L = cfg.channel.height_um, cfg.channel.length_um
+    X, plist = [], []
+    for k, c in enumerate(cfg.cells):
+        shape = shapes.reference_shape(c.s_star, c.n_nodes, c.r0_um)
+        Xc = shapes.place(shape, c.center_um, c.angle_deg)
+        lo, hi = Xc[:, 1].min(), Xc[:, 1].max()
+        if lo < 2 * h or hi > H - 2 * h:
+            raise ConfigError(
+                f"cells[{k}].center_um: the cell spans y in [{lo:.3g}, {hi:.3g}] um and reaches a "
+                f"wall; it must stay within [{2*h:.3g}, {H - 2*h:.3g}] (2h from the walls)")
+        if Xc[:, 0].max() - Xc[:, 0].min() > L - 4 * h:
+            raise ConfigError(f"cells[{k}].r0_um: the cell is longer than the channel "
+                              f"(length_um = {L})")
+        k_ = units.dissertation_membrane_constants(c.k_b_multiple)
+        p = shapes.reference_params(c.s_star, c.n_nodes, c.r0_um, k_b=k_.k_b,
+                                    k_l=k_.k_l * c.k_l_multiple, k_s=k_.k_s * c.k_s_multiple)
+        X.append(Xc)
+        plist.append(p)
+    X = np.array(X)
+    _check_overlap(X, L)
+    params = model.SpringParams(*(np.array([getattr(p, f) for p in plist], dtype=float)
+                                  for f in ("k_l", "k_b", "k_s", "l0", "s_e")))
+    return Cells(X, params, np.array([c.s_star for c in cfg.cells]))
+
+
+def _check_overlap(X: np.ndarray, L: float) -> None:
+    from matplotlib.path import Path as MplPath
+
+    for a in range(len(X)):
+        for b in range(a + 1, len(X)):
+            pts = X[b].copy()
+            shift = np.round((pts[:, 0].mean() - X[a][:, 0].mean()) / L) * L
+            pts[:, 0] -= shift
+            if MplPath(X[a]).contains_points(pts).any() or MplPath(pts).contains_points(X[a]).any():
+                raise ConfigError(f"cells[{b}].center_um: cell {b} overlaps cell {a}; move it")

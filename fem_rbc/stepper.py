@@ -1,0 +1,169 @@
+"""One time step of the IB/Stokes scheme of §2.5.3, as named sub-steps.
+
+    1. interpolate  U^n = J(X^n) u^n                       (eq. 2.24)
+    2. move         X^{n+1} = X^n + dt U^n                   (eq. 2.25)
+    3. force        F^{n+1} = -d(E + Gamma_s)/dX             (eq. 2.12)
+    4. spread       f_B = S(X^{n+1}) F^{n+1}                 (eq. 2.21)
+    5. solve        Stokes with f = f_p + f_B                (eq. 2.40, alpha = 0 or 1)
+
+The ``midpoint`` scheme (stationary Stokes only) is the second-order predictor-corrector
+X* = X^n + dt/2 U(X^n), X^{n+1} = X^n + dt U(X*), which costs two solves per step.
+
+The stepper orders the sub-steps and times them; the physics lives in fem_rbc.membrane
+(forces), fem_rbc.ib (kernels, S and J) and fem_rbc.flow (the solve).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fem_rbc.flow.stokes import StokesSolver
+from fem_rbc.ib import lattice as ibl
+from fem_rbc.membrane import model
+
+SCHEMES = ("euler", "midpoint")
+
+
+@dataclass
+class FlowState:
+    """Fluid unknowns (full global vectors) at time t after `step` steps."""
+
+    t: float
+    step: int
+    u: np.ndarray
+    p: np.ndarray
+
+
+@dataclass
+class CellState:
+    """Membrane node positions X (n_cells, N, 2), unwrapped in x, and their parameters."""
+
+    X: np.ndarray
+    params: model.SpringParams
+    area0: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        if self.area0 is None:
+            self.area0 = np.abs(model.signed_area(self.X))
+
+
+class UnstableError(RuntimeError):
+    """The numerics broke down; `cause` is a short human-readable reason."""
+
+    def __init__(self, step: int, t: float, cause: str):
+        super().__init__(f"step {step}, t = {t:.6g} us: {cause}")
+        self.step, self.t, self.cause = step, t, cause
+
+
+@dataclass(frozen=True)
+class Guards:
+    """Bounds checked after every step (fem_rbc.config.OutputConfig)."""
+
+    max_strain: float = 0.5
+    max_area_change: float = 0.05
+    wall_gap: float = 0.0  # nodes must stay this far from the walls
+
+
+class IBStepper:
+    """Explicit immersed-boundary coupling of a membrane set with a Stokes operator."""
+
+    def __init__(self, stokes: StokesSolver, dt: float, kernel: str = "peskin4",
+                 scheme: str = "euler", guards: Guards = Guards()):
+        if scheme not in SCHEMES:
+            raise ValueError(f"ib.scheme must be one of {SCHEMES}, got {scheme!r}")
+        if scheme == "midpoint" and stokes.params.alpha != 0:
+            raise ValueError("ib.scheme: midpoint needs flow.model = stokes (stationary)")
+        g = stokes.spaces.grid
+        self.stokes, self.dt, self.kernel, self.scheme, self.guards = stokes, dt, kernel, scheme, guards
+        self.lattice = ibl.Lattice(g.h, g.nx, g.ny)
+        self.timings: dict[str, float] = defaultdict(float)
+
+    @contextmanager
+    def _timed(self, name: str):
+        t0 = time.perf_counter()
+        yield
+        self.timings[name] += time.perf_counter() - t0
+
+    # --- the named sub-steps ---------------------------------------------------------------
+    def interpolate(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """U(X) = sum_j h^2 u(x_j) D_h(X - x_j)  (eq. 2.24)."""
+        with self._timed("interpolate"):
+            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            return ibl.interpolate(W, self.stokes.lattice_velocity(u)).reshape(X.shape)
+
+    def move(self, X: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        """X + dt U  (eq. 2.25)."""
+        return X + dt * U
+
+    def force(self, X: np.ndarray, params: model.SpringParams) -> np.ndarray:
+        """Membrane forces (eq. 2.12)."""
+        with self._timed("membrane"):
+            return model.membrane_forces(X, params)
+
+    def spread(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """FE load of f_B = sum F_k D_h(X_k - x)  (eq. 2.21), lumped: b_j = h^2 f_B(x_j)."""
+        with self._timed("spread"):
+            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            return self.stokes.lattice_load(ibl.spread_load(W, F.reshape(-1, 2)))
+
+    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None):
+        with self._timed("solve"):
+            return self.stokes.solve(load, u_prev)
+
+    # --- orderings -------------------------------------------------------------------------
+    def initial_flow(self, cells: CellState | None, u0: np.ndarray | None = None) -> FlowState:
+        """u^0: the flow of the initial forces (stationary), or the given/zero field."""
+        load = None if cells is None else self.spread(cells.X, self.force(cells.X, cells.params))
+        if self.stokes.params.alpha == 0:
+            u, p = self.solve(load, None)
+        else:
+            u = np.zeros(self.stokes.spaces.n_u) if u0 is None else u0
+            p = np.zeros(self.stokes.spaces.n_p)
+        return FlowState(0.0, 0, u, p)
+
+    def velocity_of(self, X: np.ndarray, params, u_prev) -> tuple[np.ndarray, np.ndarray]:
+        """Flow driven by the membrane at X: force, spread, solve."""
+        return self.solve(self.spread(X, self.force(X, params)), u_prev)
+
+    def step(self, flow: FlowState, cells: CellState) -> tuple[FlowState, CellState]:
+        dt = self.dt
+        U = self.interpolate(cells.X, flow.u)
+        if self.scheme == "midpoint":
+            X_half = self.move(cells.X, U, dt / 2)
+            u_half, _ = self.velocity_of(X_half, cells.params, flow.u)
+            U = self.interpolate(X_half, u_half)
+        X = self.move(cells.X, U, dt)
+        u, p = self.velocity_of(X, cells.params, flow.u)
+        new_flow = FlowState(flow.t + dt, flow.step + 1, u, p)
+        new_cells = CellState(X, cells.params, cells.area0)
+        self.check(new_flow, new_cells)
+        return new_flow, new_cells
+
+    def step_flow_only(self, flow: FlowState) -> FlowState:
+        u, p = self.solve(None, flow.u)
+        return FlowState(flow.t + self.dt, flow.step + 1, u, p)
+
+    # --- guards ----------------------------------------------------------------------------
+    def check(self, flow: FlowState, cells: CellState) -> None:
+        """Raise UnstableError on NaN/inf, over-stretched springs, area loss, wall contact."""
+        g, step, t = self.guards, flow.step, flow.t
+        if not (np.isfinite(cells.X).all() and np.isfinite(flow.u).all()):
+            raise UnstableError(step, t, "NaN/inf in the membrane positions or the velocity")
+        strain = np.max(model.stretch_strain(cells.X, cells.params.l0))
+        if strain > g.max_strain:
+            raise UnstableError(step, t, f"spring strain {strain:.3g} exceeds "
+                                f"output.max_strain = {g.max_strain}")
+        area = np.abs(model.signed_area(cells.X))
+        change = np.max(np.abs(area / cells.area0 - 1))
+        if change > g.max_area_change:
+            raise UnstableError(step, t, f"cell area changed by {100 * change:.3g} % (bound "
+                                f"output.max_area_change = {g.max_area_change})")
+        y = cells.X[..., 1]
+        H = self.stokes.spaces.grid.height
+        if y.min() < g.wall_gap or y.max() > H - g.wall_gap:
+            raise UnstableError(step, t, "a membrane node reached a wall")
