@@ -215,10 +215,13 @@ def flow_summary(cfg, ph: scene.Physics, spaces, flow: FlowState) -> dict:
     ux = flow.u[0::2]
     H, L = cfg.channel.height_um, cfg.channel.length_um
     y = spaces.u_nodes[:, 1]
-    # flow rate through x = 0: trapezoidal rule over the lattice column (exact for P1 in y)
+    # flow rate through x = 0: Simpson's rule over the lattice column (uniform, ny even; exact
+    # for the Taylor-Hood P2 profile in y)
+    from scipy.integrate import simpson
+
     col = np.isclose(spaces.u_nodes[:, 0], 0.0)
     order = np.argsort(y[col])
-    q = float(np.trapz(ux[col][order], y[col][order]))
+    q = float(simpson(ux[col][order], x=y[col][order]))
     if cfg.flow.drive == "poiseuille":
         u_exact, q_exact = ph.u_ref, 2.0 / 3.0 * ph.u_ref * H
     elif cfg.flow.drive == "shear":

@@ -20,14 +20,21 @@ from fem_rbc.flow.fields import to_function
 
 class FluidWriter:
     def __init__(self, path: Path, spaces, comm: MPI.Comm = MPI.COMM_WORLD, append: bool = False):
+        """`append` (resume): an HDF5 file of a killed run may be corrupt, so a resumed run
+        writes a new part fluid.resume<k>.xdmf next to the original instead of appending."""
+        if append and path.exists():
+            k = 1
+            while path.with_name(f"{path.stem}.resume{k}.xdmf").exists():
+                k += 1
+            path = path.with_name(f"{path.stem}.resume{k}.xdmf")
         self.spaces = spaces
         self.V1 = compat.lagrange_space(spaces.mesh, 1, shape=(2,))
         self.u_h = dolfinx.fem.Function(spaces.V)
         self.u1 = dolfinx.fem.Function(self.V1, name="velocity")
         self.p1 = dolfinx.fem.Function(spaces.Q, name="pressure")
-        self.file = XDMFFile(comm, str(path), "a" if append and path.exists() else "w")
-        if not (append and path.exists()):
-            self.file.write_mesh(spaces.mesh)
+        self.path = path
+        self.file = XDMFFile(comm, str(path), "w")
+        self.file.write_mesh(spaces.mesh)
 
     def write(self, u: np.ndarray, p: np.ndarray, t: float) -> None:
         to_function(u, self.spaces.V, self.u_h)

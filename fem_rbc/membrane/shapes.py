@@ -14,13 +14,18 @@ What this module does (equivalent, faster):
   step uses ``|eigenvalues|`` and drops the rigid-body null space, with a backtracking line search
   on the energy).
 * Symmetry breaking: a regular polygon cannot shrink at fixed perimeter without buckling, and the
-  buckling mode depends on noise. We start from the polygon stretched by 1 % along x (an ellipse-
-  like two-fold perturbation, long axis along x) and lower ``s_e`` gradually (continuation in
-  ``s_e``, steps of at most 0.02 in ``s*``), solving each step to a force residual of 1e-11
-  ``k_b / R0``. Two-fold symmetry about both axes is preserved by the iteration and is imposed
-  exactly after each solve by averaging with the mirror images (``N`` even). At low ``s*`` the
-  flat sides of the elongated shape invert: ``s* = 0.481`` is biconcave (negative turning angles
-  at the two dimples), ``s* = 0.9`` convex.
+  buckling direction depends on noise (a nearly round start may buckle along x or y, or stay on
+  the compressed round branch). We start from the polygon inscribed in an ellipse elongated
+  along x with the first target area and the initial perimeter (a two-fold perturbation that
+  puts the iteration on the buckled branch, long axis along x), and lower ``s_e`` gradually
+  (continuation in ``s_e``, steps of at most 0.02 in ``s*``), solving each step to a force
+  residual of 1e-11 ``k_b / R0`` (times ``(N/76)^2``, the force scale); Newton displacements are
+  capped at 0.2 ``l0`` per node so that the iteration stays on its branch. Two-fold symmetry
+  about both axes is preserved by the iteration and imposed exactly after each solve by
+  averaging with the mirror images (the y mirror for even ``N``). At low ``s*`` the flat sides of
+  the elongated shape invert: ``s* = 0.481`` is biconcave (negative turning angles at the two
+  dimples), ``s* = 0.9`` convex; the first concave nodes appear near ``s* = 0.8``. One shape of
+  76 nodes takes 0.1-1 s (``s*`` = 0.9 .. 0.481).
 * Constants: only the ratios matter for the shape (every energy term is dimensionless in the
   geometry), and we use the dissertation's ``k_l/k_b = 100``, ``k_s/k_b = 2e4``. The penalty is
   used exactly as in eq. (2.11), no Lagrange multiplier: the returned shape is then a true
@@ -28,12 +33,20 @@ What this module does (equivalent, faster):
   placed in still fluid feels no force. The plain penalty minimum already meets the dissertation's
   tolerances (measured, N = 76, R0 = 2.8): relative area error ``(s - s_e)/s_e`` = 6.8e-6, 7.7e-6,
   8.3e-6, 8.9e-6, 9.3e-6 and relative perimeter error vs the initial 76-gon = -3.6e-5, -4.0e-5,
-  -4.4e-5, -4.7e-5, -4.9e-5 for ``s*`` = 0.481, 0.6, 0.7, 0.8, 0.9.
+  -4.4e-5, -4.7e-5, -4.9e-5 for ``s*`` = 0.481, 0.6, 0.7, 0.8, 0.9. Both errors grow slowly
+  towards ``s* = 1`` (the springs are compressed by the penalty pressure): between about 0.93
+  and 1 the perimeter error slightly exceeds 5e-5 (-5.04e-5 at 0.95, -5.13e-5 at 0.99) while
+  the area error stays below 1e-5 (9.7e-6 at 0.99). The area error scales as ``1/k_s`` and the
+  perimeter error as ``1/k_l`` (measured at 0.99: 10x ``k_s`` gives 9.7e-7 area error, 10x
+  ``k_l`` gives -5.1e-6 perimeter error), so tighter shapes are available through
+  ``k_s_over_k_b`` / ``k_l_over_k_b``, at the price of a shape that is no longer the
+  equilibrium of the simulation's constants.
 * ``s* = 1.0`` ("the circle"): the 76-gon's own area is ``0.99886 pi R0^2``, so ``s_e = pi R0^2``
-  would inflate the ring and stretch the springs by 5.7e-4. We read ``s* = 1`` (within 1e-12) as
-  the initial polygon itself, springs at rest, returned exactly; its area error relative to
-  ``pi R0^2`` is -1.14e-3 and relative to its own area 0. :func:`reference_params` gives the
-  matching ``s_e`` (the polygon's area) so that the polygon is force-free.
+  would inflate the ring (reaching that area would need a spring strain of 5.7e-4). We read
+  ``s* = 1`` (within 1e-12) as the initial polygon itself, springs at rest, returned exactly;
+  its area error relative to ``pi R0^2`` is -1.14e-3 and relative to its own area 0.
+  :func:`reference_params` gives the matching ``s_e`` (the polygon's area) so that the polygon
+  is force-free.
 * ``R0`` only scales the result (all three energies are scale-free), so shapes are generated for
   ``R0 = 1`` and scaled.
 
@@ -70,7 +83,7 @@ __all__ = [
 ]
 
 #: bump when the generation algorithm changes (invalidates the disk cache)
-SHAPES_VERSION = "1"
+SHAPES_VERSION = "2"
 #: stiffness ratios of the dissertation (§3.1: k_b = 5e-10, k_l = 5e-8, k_s = 1e-5)
 K_L_OVER_K_B = 100.0
 K_S_OVER_K_B = 2.0e4
@@ -175,9 +188,9 @@ def generate_shape(
 ) -> NDArray[np.float64]:
     """Compute (no cache) the unit-radius reference shape at swelling ratio ``s_star``.
 
-    Minimises ``E_l + E_b + Gamma_s`` (eqs. 2.9-2.11) by continuation in ``s_e`` from the polygon
-    stretched 1 % along x, see the module docstring. Returns ``(n, 2)``, centred, CCW, node 0 on
-    the +x axis.
+    Minimises ``E_l + E_b + Gamma_s`` (eqs. 2.9-2.11) by continuation in ``s_e`` from a polygon
+    inscribed in an ellipse elongated along x, see the module docstring. Returns ``(n, 2)``,
+    centred, CCW, node 0 on the +x axis.
     """
     if not 0.0 < s_star <= 1.0 + 1e-9:
         raise ValueError(f"s_star must lie in (0, 1], got {s_star}")
@@ -193,7 +206,12 @@ def generate_shape(
         p = params_for_ring(n, 1.0, float(s), k_l_over_k_b, 1.0, k_s_over_k_b)
         X = _newton(X, p, tol)
         X = _symmetrise(X)
-    return _centre(X)
+    X = _centre(X)
+    if s_star < s_poly:
+        d = X - X.mean(axis=0)
+        if (d[:, 0] ** 2).sum() <= (d[:, 1] ** 2).sum():
+            raise RuntimeError(f"reference shape s*={s_star}: long axis not along x")
+    return X
 
 
 def _start_ellipse(n: int, s_star: float) -> NDArray[np.float64]:

@@ -177,3 +177,19 @@ def test_place_many(shapes) -> None:
     # several different shapes at once
     Z = place_many(np.stack([shapes[0.481], shapes[0.9]]), centres[:2], 10.0)
     assert np.abs(inclination_deg(Z) - 10.0).max() < 1e-9
+
+
+@pytest.mark.parametrize("s_star", [0.99, 0.97])
+def test_nearly_round_shapes_buckle_along_x(s_star: float) -> None:
+    # regression: from a nearly round start the buckling direction is arbitrary; the generator
+    # must still put the long axis along x. Area within the §2.2 0.001 %. The perimeter error
+    # of the plain penalty minimum grows slowly towards s* = 1 and here is -5.1e-5, just beyond
+    # the dissertation's 5e-5 (which holds for its s* <= 0.9 shapes, test above): 6e-5 checks
+    # that the value stays where it was measured rather than claiming the 0.005 % target.
+    X = reference_shape(s_star, N, R0)
+    M = second_moments(X)
+    assert M[0, 0] > M[1, 1] * 1.01
+    s_e = s_star * np.pi * R0**2
+    assert abs(area(X) - s_e) / s_e < 1e-5
+    L0 = N * 2 * R0 * np.sin(np.pi / N)
+    assert abs(perimeter(X) - L0) / L0 < 6e-5

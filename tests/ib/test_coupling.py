@@ -1,0 +1,60 @@
+"""IB coupling through the Stokes solver: the mobility J A^-1 S is symmetric (spreading and
+interpolation are adjoint) and positive (the coupling dissipates), and it is invariant under
+shifts by a whole lattice cell and across the periodic seam."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from fem_rbc.stepper import IBStepper
+from tests.conftest import cached_spaces
+
+
+@pytest.fixture(scope="module", params=["taylor_hood", "p1_iso_p2"])
+def stepper(request):
+    sp_ = cached_spaces(10.0, 5.0, 32, request.param)
+    return IBStepper(StokesSolver(sp_, StokesParams(mu=1.2)), dt=0.01)
+
+
+def _velocity(st: IBStepper, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    u, _ = st.solve(st.spread(X, F), None)
+    return st.interpolate(X, u)
+
+
+def test_mobility_symmetric_and_positive(stepper):
+    rng = np.random.default_rng(0)
+    X = np.c_[rng.uniform(0, 10, 20), rng.uniform(1.0, 4.0, 20)][None]
+    F1, F2 = rng.normal(size=X.shape), rng.normal(size=X.shape)
+    U1, U2 = _velocity(stepper, X, F1), _velocity(stepper, X, F2)
+    # reciprocity <F1, M F2> = <F2, M F1>: J = S^T exactly, A symmetric -> round-off only
+    a, b = np.sum(F1 * U2), np.sum(F2 * U1)
+    assert abs(a - b) < 1e-10 * abs(a)
+    # dissipation: <F, M F> = (mu grad u, grad u) > 0
+    assert np.sum(F1 * U1) > 0 and np.sum(F2 * U2) > 0
+
+
+def test_shift_by_lattice_cell_and_seam(stepper):
+    h = stepper.lattice.h
+    L = stepper.lattice.L
+    rng = np.random.default_rng(1)
+    X = np.c_[rng.uniform(-0.5, 0.5, 12), rng.uniform(1.5, 3.5, 12)][None]  # straddles x = 0
+    F = rng.normal(size=X.shape)
+    F -= F.mean(axis=1, keepdims=True)
+    U0 = _velocity(stepper, X, F)
+    # The lattice transfer alone is invariant under shifts by h (tests/ib/test_lattice.py).
+    # Through the FE solve the symmetry group is that of the coarse mesh T_2h (pressure mesh of
+    # both elements): shifts by 2h and by L.  An odd multiple of h moves the points from T_2h
+    # vertices to midpoints, which is a different discrete operator at the grid scale.
+    for shift in (2 * h, L, -2 * L + 6 * h):
+        Us = _velocity(stepper, X + np.array([shift, 0.0]), F)
+        assert np.abs(Us - U0).max() < 1e-10 * np.abs(U0).max()
+
+
+def test_total_force_reaches_fluid(stepper):
+    """sum of the FE load = sum of the point forces (away from walls)."""
+    X = np.array([[[2.3, 2.4], [7.9, 2.6], [0.05, 2.5]]])
+    F = np.array([[[1.0, 0.5], [-0.2, 0.3], [0.7, -1.1]]])
+    b = stepper.spread(X, F)
+    assert np.allclose([b[0::2].sum(), b[1::2].sum()], F.sum(axis=(0, 1)), rtol=0, atol=1e-13)

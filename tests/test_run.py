@@ -1,0 +1,141 @@
+"""End-to-end runs through the command line: outputs, flow accuracy, cell diagnostics,
+instability exit, checkpoint/resume after SIGKILL, MPI agreement."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL_CELL = ["--set", "channel.length_um=20", "--set", "channel.height_um=10",
+              "--set", "channel.points_per_10um=32", "--set", "cells=[{s_star: 0.7, "
+              "center_um: [10.0, 5.0], angle_deg: 30.0}]", "--set", "time.stop_when_steady=false"]
+
+
+def fem_rbc(*args, timeout=300, mpi=0):
+    cmd = [sys.executable, "-m", "fem_rbc", *map(str, args)]
+    if mpi:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi)] + cmd
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_poiseuille_flow_case(tmp_path):
+    """Shipped flow case (shortened): start-up from rest approaches u_max = 1.8 cm/s."""
+    out = tmp_path / "p"
+    r = fem_rbc("run", ROOT / "cases/poiseuille_flow.yaml", "--out", out,
+                "--set", "channel.points_per_10um=32", "--set", "time.end_time_ms=0.3",
+                "--set", "time.dt_ms=0.005")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["u_max_exact"] == pytest.approx(0.018)
+    # t = 0.3 ms = 300 us is ~36 viscous times H^2/(pi^2 nu): the transient is gone (e^-36)
+    assert s["u_max"] == pytest.approx(0.018, rel=1e-6)
+    assert s["flow_rate"] == pytest.approx(s["flow_rate_exact"], rel=1e-6)
+    assert s["groups"]["Re"] == pytest.approx(0.1, rel=1e-3)  # the dissertation's Re = 0.1
+    for f in ("config.yaml", "fluid.xdmf", "fluid.h5", "summary.json"):
+        assert (out / f).exists()
+
+
+@pytest.fixture(scope="module")
+def cell_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cell") / "run"
+    r = fem_rbc("run", ROOT / "cases/demo_shear.yaml", "--out", out, *SMALL_CELL,
+                "--set", "time.end_time_ms=0.02", "--set", "time.output_every=100",
+                "--set", "time.checkpoint_every=300")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_cell_run_outputs(cell_run):
+    cols, data = read_csv(cell_run / "cells.csv")
+    assert cols[:8] == ["step", "t", "strain", "cell", "xc", "yc", "theta_deg", "area"]
+    assert "perimeter" in cols
+    steps = data[:, 0]
+    assert np.array_equal(steps, np.arange(0, 1001, 100))
+    s = json.loads((cell_run / "summary.json").read_text())
+    for key in ("steady_angle_deg", "steady", "wall_time_s", "steps", "time_per_step_s",
+                "groups", "time_per_step_parts_s"):
+        assert key in s
+    assert set(s["time_per_step_parts_s"]) >= {"spread", "solve", "interpolate", "membrane"}
+    assert s["area_drift"] < 0.005  # issue 4: area drifts < 0.5 %
+    # the cell starts tank-treading towards a smaller angle (Keller-Skalak: theta < 30 deg)
+    theta = data[:, cols.index("theta_deg")]
+    assert theta[-1] < theta[0]
+    assert (cell_run / "membranes.xdmf").exists() and (cell_run / "frames.npy").exists()
+
+
+def test_plot_command(cell_run):
+    r = fem_rbc("plot", cell_run)
+    assert r.returncode == 0, r.stderr
+    for f in ("trajectories.png", "inclination.png", "shapes.png", "render.png"):
+        assert (cell_run / f).stat().st_size > 1000
+
+
+def test_instability_exits_cleanly(tmp_path):
+    out = tmp_path / "u"
+    r = fem_rbc("run", ROOT / "cases/demo_shear.yaml", "--out", out, *SMALL_CELL,
+                "--set", "time.dt_ms=5e-4", "--set", "time.end_time_ms=0.05",
+                "--set", "time.output_every=1")
+    assert r.returncode == 3, r.stderr
+    assert "unstable" in r.stderr and "dt" in r.stderr and "limit" in r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "unstable"
+    _, data = read_csv(out / "cells.csv")
+    assert np.isfinite(data).all()  # never NaN output
+    assert (out / "checkpoint.npz").exists()
+
+
+def test_resume_after_sigkill_matches_uninterrupted(tmp_path, cell_run):
+    """Kill a run mid-way, resume it: cells.csv equals the uninterrupted run's (1e-12)."""
+    out = tmp_path / "k"
+    args = [sys.executable, "-m", "fem_rbc", "run", str(ROOT / "cases/demo_shear.yaml"),
+            "--out", str(out), *SMALL_CELL, "--set", "time.end_time_ms=0.02",
+            "--set", "time.output_every=100", "--set", "time.checkpoint_every=300"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = out / "checkpoint.npz"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        time.sleep(0.05)
+        if ck.exists():
+            with np.load(ck) as f:
+                if int(f["step"]) >= 300:
+                    break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    r = fem_rbc("run", ROOT / "cases/demo_shear.yaml", "--out", out, *SMALL_CELL,
+                "--set", "time.end_time_ms=0.02", "--set", "time.output_every=100",
+                "--set", "time.checkpoint_every=300", "--resume")
+    assert r.returncode == 0, r.stderr
+    _, resumed = read_csv(out / "cells.csv")
+    _, reference = read_csv(cell_run / "cells.csv")
+    assert resumed.shape == reference.shape  # no duplicated or missing rows
+    assert np.abs(resumed - reference).max() < 1e-12
+
+
+def test_mpi_two_ranks_matches_serial(tmp_path, cell_run):
+    out = tmp_path / "m"
+    r = fem_rbc("run", ROOT / "cases/demo_shear.yaml", "--out", out, *SMALL_CELL,
+                "--set", "time.end_time_ms=0.02", "--set", "time.output_every=100",
+                "--set", "time.checkpoint_every=300", mpi=2)
+    assert r.returncode == 0, r.stderr
+    _, par = read_csv(out / "cells.csv")
+    _, ser = read_csv(cell_run / "cells.csv")
+    assert par.shape == ser.shape  # written once, not once per rank
+    # same algebra on rank 0; only the distributed assembly order differs (round-off)
+    assert np.abs(par - ser).max() < 1e-9
