@@ -19,7 +19,24 @@ import yaml
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads 1e-5 / 5E3 as floats (PyYAML's YAML 1.1 rules want a dot)."""
+    """SafeLoader that also reads 1e-5 / 5E3 as floats (PyYAML's YAML 1.1 rules want a dot)
+    and rejects a key given twice in one mapping (PyYAML would keep the last one silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # keys merged in with << may be overridden
+            key = self.construct_object(key_node, deep=True)
+            try:
+                dup = key in seen
+            except TypeError:  # unhashable: the base class reports it
+                continue
+            if dup:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"found duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
 
 
 _Loader.add_implicit_resolver(
@@ -109,8 +126,9 @@ class CellConfig:
 class IBConfig:
     kernel: str = _f("peskin4", "discrete delta (eq. 2.23 = peskin4)",
                      choices=("peskin4", "roma3", "cosine4", "hat2"))
-    scheme: str = _f("euler", "position update: euler (eq. 2.25) or midpoint (2nd order)",
-                     choices=("euler", "midpoint"))
+    scheme: str = _f("euler", "position update: euler (eq. 2.25, explicit), midpoint (explicit, "
+                     "2nd order) or implicit (linearly implicit forces; stationary Stokes only)",
+                     choices=("euler", "midpoint", "implicit"))
 
 
 @dataclass(frozen=True)
@@ -164,14 +182,18 @@ def _convert(value: Any, typ: Any, key: str, meta: dict) -> Any:
         return value
     if typ is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected {_range_text(meta) if meta.get('choices') else 'a string'}"
-                              f", got {value!r}")
+            want = _range_text(meta) if meta.get("choices") else "a string"
+            raise ConfigError(f"{key}: expected {want}, got {value!r}")
         if meta.get("choices") and value not in meta["choices"]:
             raise ConfigError(f"{key}: {value!r} is not allowed; expected {_range_text(meta)}")
         return value
     if typ in (int, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{key}: expected a number, got {value!r}")
+        if isinstance(value, int) and abs(value) > 1e300:  # float(value) would overflow
+            rng = f"; expected {_range_text(meta)}" if meta.get("lo") is not None else ""
+            raise ConfigError(f"{key}: integer of {len(str(abs(value)))} digits is out of range"
+                              f"{rng}")
         if typ is int and not float(value).is_integer():
             raise ConfigError(f"{key}: expected an integer, got {value!r}")
         if not math.isfinite(value):
@@ -192,7 +214,7 @@ def _build(cls, data: Any, prefix: str):
         raise ConfigError(f"{where}: expected a mapping of keys, got {type(data).__name__}")
     hints = get_type_hints(cls)
     names = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(names))
+    unknown = sorted(set(data) - set(names), key=str)  # YAML keys may be bools or numbers
     if unknown:
         key = f"{prefix}.{unknown[0]}" if prefix else str(unknown[0])
         raise ConfigError(f"{key}: unknown key; allowed keys here: {', '.join(names)}")
@@ -215,10 +237,20 @@ def load(path: str | Path, overrides: list[str] | None = None) -> CaseConfig:
     if not path.is_file():
         raise ConfigError(f"{path}: case file not found")
     try:
-        data = _yaml(path.read_text())
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the case file ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"{path}: not valid UTF-8 text (line {line})") from None
+    try:
+        data = _yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark else ""
+        problem = " ".join(str(getattr(exc, "problem", None) or "").split())
+        where = f" (line {mark.line + 1}{': ' + problem if problem else ''})" if mark else ""
         raise ConfigError(f"{path}: not valid YAML{where}") from None
     if data is None:
         raise ConfigError(f"{path}: the case file is empty")
@@ -229,16 +261,26 @@ def load(path: str | Path, overrides: list[str] | None = None) -> CaseConfig:
 
 def apply_override(data: dict, item: str) -> None:
     """Apply one "a.b=value" override (value parsed as YAML) to the raw mapping."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"case file: expected a mapping of keys, got {type(data).__name__}")
     if "=" not in item:
         raise ConfigError(f"--set {item}: expected section.key=value")
     key, raw = item.split("=", 1)
-    parts = key.strip().split(".")
+    key = key.strip()
+    parts = key.split(".")
+    if not all(parts):
+        raise ConfigError(f"--set {item}: expected section.key=value")
     node = data
     for p in parts[:-1]:
-        node = node.setdefault(p, {})
+        if node.get(p) is None:  # missing, or an empty section ("fluid:")
+            node[p] = {}
+        node = node[p]
         if not isinstance(node, dict):
             raise ConfigError(f"--set {key}: {p} is not a section")
-    node[parts[-1]] = _yaml(raw)
+    try:
+        node[parts[-1]] = _yaml(raw)
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {key}: the value {raw!r} is not valid YAML") from None
 
 
 def to_dict(cfg) -> dict:
@@ -274,11 +316,13 @@ def check_consistency(cfg: CaseConfig) -> None:
         r = c.r0_um
         if 2 * r >= ch.height_um - 4 * h:
             raise ConfigError(f"{key}.r0_um: a cell of radius {r} um does not fit in a channel of "
-                              f"height {ch.height_um} um; expected r0_um < {(ch.height_um - 4*h)/2:.3g}")
+                              f"height {ch.height_um} um; expected r0_um < "
+                              f"{(ch.height_um - 4*h)/2:.3g}")
         if r / h < 4:
             raise ConfigError(f"{key}.r0_um: resolution too coarse for the kernel support: "
                               f"R0/h = {r / h:.3g}; expected channel.points_per_10um >= "
                               f"{math.ceil(40 / r)}")
         _, y = c.center_um
         if not (0.0 <= y <= ch.height_um):
-            raise ConfigError(f"{key}.center_um: y = {y} is outside the channel [0, {ch.height_um}]")
+            raise ConfigError(f"{key}.center_um: y = {y} is outside the channel "
+                              f"[0, {ch.height_um}]")

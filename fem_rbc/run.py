@@ -108,6 +108,7 @@ def run_case(cfg: cfgmod.CaseConfig, out: str | Path, mode: str = "new",
     frames = [f for f in _read_frames(folder) if f[0] <= flow.t * (1 + 1e-12)] if resume else []
 
     def output(fl: FlowState, ce: CellState | None) -> None:
+        fl = stepper.refresh(fl, ce)
         if writer is not None:
             writer.write(fl.u, fl.p, fl.t)
         if ce is not None:
@@ -190,6 +191,7 @@ def run_case(cfg: cfgmod.CaseConfig, out: str | Path, mode: str = "new",
     if cells is not None and len(history_t) >= 2 and steady is None and ph.shear_rate > 0:
         steady = detect_steady(history_t, history_theta, ph.shear_rate,
                                cfg.time.steady_window_strain, cfg.time.steady_tol_deg)
+    flow = stepper.refresh(flow, cells)
     summary.update(flow_summary(cfg, ph, spaces, flow))
     if root:  # the final velocity on the lattice, for re-plotting without dolfinx
         lat = stokes.lattice_velocity(flow.u).reshape(spaces.grid.ny + 1, spaces.grid.nx, 2)

@@ -9,6 +9,14 @@
 The ``midpoint`` scheme (stationary Stokes only) is the second-order predictor-corrector
 X* = X^n + dt/2 U(X^n), X^{n+1} = X^n + dt U(X*), which costs two solves per step.
 
+The ``implicit`` scheme (stationary Stokes only) is linearly implicit (Rosenbrock-Euler) in the
+membrane forces: with U(X) = J u_bg + M(X) F(X) (fem_rbc.ib.mobility),
+
+    (I - dt M(X^n) K(X^n)) (X^{n+1} - X^n) = dt (J(X^n) u_bg + M(X^n) F(X^n)),  K = dF/dX,
+
+which removes the stiff stretch/area time-step limit of the explicit scheme; it needs no FE
+solve per step (the fluid field is recomputed only when it is written).
+
 The stepper orders the sub-steps and times them; the physics lives in fem_rbc.membrane
 (forces), fem_rbc.ib (kernels, S and J) and fem_rbc.flow (the solve).
 """
@@ -26,7 +34,7 @@ from fem_rbc.flow.stokes import StokesSolver
 from fem_rbc.ib import lattice as ibl
 from fem_rbc.membrane import model
 
-SCHEMES = ("euler", "midpoint")
+SCHEMES = ("euler", "midpoint", "implicit")
 
 
 @dataclass
@@ -76,12 +84,19 @@ class IBStepper:
                  scheme: str = "euler", guards: Guards = Guards()):
         if scheme not in SCHEMES:
             raise ValueError(f"ib.scheme must be one of {SCHEMES}, got {scheme!r}")
-        if scheme == "midpoint" and stokes.params.alpha != 0:
-            raise ValueError("ib.scheme: midpoint needs flow.model = stokes (stationary)")
+        if scheme in ("midpoint", "implicit") and stokes.params.alpha != 0:
+            raise ValueError(f"ib.scheme: {scheme} needs flow.model = stokes (stationary)")
         g = stokes.spaces.grid
         self.stokes, self.dt, self.kernel, self.scheme, self.guards = stokes, dt, kernel, scheme, guards
         self.lattice = ibl.Lattice(g.h, g.nx, g.ny)
         self.timings: dict[str, float] = defaultdict(float)
+        if scheme == "implicit":
+            from fem_rbc.ib.mobility import GreensTable
+
+            t0 = time.perf_counter()
+            self.greens = GreensTable(stokes)
+            self.u_bg = stokes.solve(None)[0]
+            self.timings["greens_table_setup"] = time.perf_counter() - t0
 
     @contextmanager
     def _timed(self, name: str):
@@ -132,6 +147,12 @@ class IBStepper:
 
     def step(self, flow: FlowState, cells: CellState) -> tuple[FlowState, CellState]:
         dt = self.dt
+        if self.scheme == "implicit":
+            X = self.move(cells.X, self.implicit_velocity(cells), dt)
+            new_cells = CellState(X, cells.params, cells.area0)
+            new_flow = FlowState(flow.t + dt, flow.step + 1, flow.u, flow.p)
+            self.check(new_flow, new_cells)
+            return new_flow, new_cells
         U = self.interpolate(cells.X, flow.u)
         if self.scheme == "midpoint":
             X_half = self.move(cells.X, U, dt / 2)
@@ -143,6 +164,36 @@ class IBStepper:
         new_cells = CellState(X, cells.params, cells.area0)
         self.check(new_flow, new_cells)
         return new_flow, new_cells
+
+    def implicit_velocity(self, cells: CellState) -> np.ndarray:
+        """The mean velocity (X^{n+1} - X^n)/dt of the linearly implicit scheme."""
+        from fem_rbc.ib.mobility import force_jacobian
+
+        X = cells.X
+        with self._timed("interpolate"):
+            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            U_bg = ibl.interpolate(W, self.stokes.lattice_velocity(self.u_bg)).ravel()
+        with self._timed("mobility"):
+            M = self.greens.mobility(W)
+        F = self.force(X, cells.params).ravel()
+        with self._timed("membrane"):
+            Kc = force_jacobian(model.membrane_forces, X, cells.params)
+        with self._timed("implicit_solve"):
+            k = Kc.shape[1]
+            MK = np.empty_like(M)
+            for c in range(len(Kc)):  # M K with K block diagonal
+                MK[:, c * k:(c + 1) * k] = M[:, c * k:(c + 1) * k] @ Kc[c]
+            A = np.eye(len(M)) - self.dt * MK
+            U = np.linalg.solve(A, U_bg + M @ F)
+        return U.reshape(X.shape)
+
+    def refresh(self, flow: FlowState, cells: CellState | None) -> FlowState:
+        """The fluid field of the current membrane state, for output (implicit scheme only:
+        the other schemes carry it already)."""
+        if self.scheme != "implicit" or cells is None:
+            return flow
+        u, p = self.velocity_of(cells.X, cells.params, None)
+        return FlowState(flow.t, flow.step, u, p)
 
     def step_flow_only(self, flow: FlowState) -> FlowState:
         u, p = self.solve(None, flow.u)

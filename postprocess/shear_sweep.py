@@ -30,7 +30,7 @@ HEIGHTS = {0.4: 14.0, 0.8: 7.0}
 def run_one(out: Path, s: float, conf: float, extra: list[str]) -> dict:
     H = HEIGHTS[conf]
     folder = out / f"s{s:g}_c{conf:g}"
-    sets = [f"channel.height_um={H}", f"cells=[{{s_star: {s}, center_um: [14.0, {H / 2}], "
+    sets = [f"channel.height_um={H}", f"cells=[{{s_star: {s}, center_um: [56.0, {H / 2}], "
             f"angle_deg: 30.0}}]"] + extra
     cmd = [sys.executable, "-m", "fem_rbc", "run", str(ROOT / "cases/shear_tanktreading.yaml"),
            "--out", str(folder), "--overwrite"] + [a for x in sets for a in ("--set", x)]

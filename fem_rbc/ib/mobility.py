@@ -1,0 +1,79 @@
+"""The membrane mobility of stationary Stokes flow, J(X) A^-1 S(X), from a lattice Green's table.
+
+Stationary Stokes (alpha = 0 in eq. 2.40) has no fluid state: the velocity is linear in the
+force, u = u_bg + A^-1 S(X) F, so the velocity of the membrane nodes is
+
+    U(X) = J(X) u_bg + M(X) F,      M(X) = J(X) A^-1 S(X)   (2M x 2M, symmetric >= 0).
+
+A^-1 between lattice nodes is invariant under x-shifts by 2h (the symmetry of T_2h, the pressure
+mesh of both elements) and periodic in x, so one table of responses to unit loads at the nodes of
+two adjacent lattice columns (parities 0 and 1) gives A^-1 between any two lattice nodes:
+4 (ny - 1) back-substitutions, once per operator.  M(X) is then assembled from the table for the
+O(M) lattice nodes in the kernels' support, without any FE solve.  This is what makes the
+linearly implicit coupling (fem_rbc.stepper, scheme "implicit") cheap.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem_rbc.flow.stokes import StokesSolver
+
+
+class GreensTable:
+    """T[par, c_src, c_tgt, di, j_src, j_tgt]: velocity component c_tgt at lattice node
+    (i_src + di, j_tgt) for a unit load on component c_src at node (i_src, j_src), i_src = par
+    (mod 2)."""
+
+    def __init__(self, stokes: StokesSolver):
+        if stokes.params.alpha != 0:
+            raise ValueError("the Green's table needs stationary Stokes (flow.model = stokes)")
+        g = stokes.spaces.grid
+        nx, ny = g.nx, g.ny
+        self.nx, self.ny = nx, ny
+        self.T = np.zeros((2, 2, 2, nx, ny + 1, ny + 1))
+        u_bg = stokes.lattice_velocity(stokes.solve(None)[0])
+        load = np.zeros((nx * (ny + 1), 2))
+        for par in (0, 1):
+            for cs in (0, 1):
+                for js in range(1, ny):
+                    load[:] = 0.0
+                    load[js * nx + par, cs] = 1.0
+                    u = stokes.lattice_velocity(stokes.solve(stokes.lattice_load(load))[0])
+                    resp = (u - u_bg).reshape(ny + 1, nx, 2)  # [j_tgt, i_tgt, c_tgt]
+                    resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
+                    self.T[par, cs, :, :, js, :] = resp.transpose(2, 1, 0)
+
+    def mobility(self, W: sp.csr_matrix) -> np.ndarray:
+        """M = W^T A^-1 W for the weight matrix W (n_nodes x M) of eq. 2.21/2.24; returns the
+        (2M, 2M) matrix in interleaved order (2k + c)."""
+        W = W.tocsr()
+        rows = np.nonzero(np.diff(W.indptr))[0]  # lattice nodes in the kernels' support
+        Ws = W[rows].toarray()  # (n_s, M)
+        i, j = rows % self.nx, rows // self.nx
+        di = (i[:, None] - i[None, :]) % self.nx  # target a (rows) minus source b (cols)
+        par = np.broadcast_to(i[None, :] % 2, di.shape)
+        ja = np.broadcast_to(j[:, None], di.shape)
+        jb = np.broadcast_to(j[None, :], di.shape)
+        m = W.shape[1]
+        out = np.empty((m, 2, m, 2))
+        for ca in (0, 1):
+            for cb in (0, 1):
+                G = self.T[par, cb, ca, di, jb, ja]  # response at a (comp ca) to load at b (cb)
+                out[:, ca, :, cb] = Ws.T @ G @ Ws
+        return out.reshape(2 * m, 2 * m)
+
+
+def force_jacobian(forces, X: np.ndarray, params, eps: float = 1e-6) -> np.ndarray:
+    """dF/dX of the membrane forces, block-diagonal per cell, by central differences of the
+    analytic forces (eq. 2.12): returns (n_cells, 2N, 2N) in interleaved order."""
+    n_cells, n, _ = X.shape
+    k = 2 * n
+    E = np.eye(k).reshape(k, n, 2) * eps
+    stack = np.concatenate([X[:, None] + E[None], X[:, None] - E[None]], axis=1)  # (C, 2k, N, 2)
+    rep = params.__class__(*(np.repeat(np.broadcast_to(np.asarray(getattr(params, f), float),
+                                                       (n_cells,)), 2 * k)
+                             for f in ("k_l", "k_b", "k_s", "l0", "s_e")))
+    Fs = forces(stack.reshape(-1, n, 2), rep).reshape(n_cells, 2, k, k)
+    return ((Fs[:, 0] - Fs[:, 1]) / (2 * eps)).transpose(0, 2, 1)
