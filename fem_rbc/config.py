@@ -124,8 +124,9 @@ class CellConfig:
 
 @dataclass(frozen=True)
 class IBConfig:
-    kernel: str = _f("peskin4", "discrete delta (eq. 2.23 = peskin4)",
-                     choices=("peskin4", "roma3", "cosine4", "hat2"))
+    kernel: str = _f("peskin4", "discrete delta (eq. 2.23 = peskin4), or fe: spread with the "
+                     "velocity basis functions at X and interpolate u_h(X)",
+                     choices=("peskin4", "roma3", "cosine4", "hat2", "fe"))
     scheme: str = _f("euler", "position update: euler (eq. 2.25, explicit), midpoint (explicit, "
                      "2nd order) or implicit (linearly implicit forces; stationary Stokes only)",
                      choices=("euler", "midpoint", "implicit"))
@@ -314,10 +315,6 @@ def check_consistency(cfg: CaseConfig) -> None:
     for k, c in enumerate(cfg.cells):
         key = f"cells[{k}]"
         r = c.r0_um
-        if 2 * r >= ch.height_um - 4 * h:
-            raise ConfigError(f"{key}.r0_um: a cell of radius {r} um does not fit in a channel of "
-                              f"height {ch.height_um} um; expected r0_um < "
-                              f"{(ch.height_um - 4*h)/2:.3g}")
         if r / h < 4:
             raise ConfigError(f"{key}.r0_um: resolution too coarse for the kernel support: "
                               f"R0/h = {r / h:.3g}; expected channel.points_per_10um >= "

@@ -122,8 +122,10 @@ def channel_mesh(grid: ChannelGrid, refined: bool, comm: MPI.Comm = MPI.COMM_WOR
 
 
 def _check_lattice(mesh, grid: ChannelGrid, refined: bool) -> None:
-    """Every vertex must sit on the lattice (spacing h, or 2h for the coarse mesh)."""
+    """Every vertex must sit on the lattice (spacing h, or 2h for the coarse mesh); snap it
+    exactly there (gmsh leaves ~1e-11 offsets), so that lattice and FE views agree to round-off."""
     step = grid.h if refined else 2 * grid.h
     x = mesh.geometry.x[:, :2] / step
     if np.abs(x - np.round(x)).max() > 1e-6:
         raise RuntimeError("mesh vertices are not on the structured lattice")
+    mesh.geometry.x[:, :2] = np.round(x) * step

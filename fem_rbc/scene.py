@@ -105,6 +105,10 @@ def build_cells(cfg: CaseConfig) -> Cells | None:
         shape = shapes.reference_shape(c.s_star, c.n_nodes, c.r0_um)
         Xc = shapes.place(shape, c.center_um, c.angle_deg)
         lo, hi = Xc[:, 1].min(), Xc[:, 1].max()
+        if hi - lo > H - 4 * h:
+            raise ConfigError(
+                f"cells[{k}].r0_um: the cell ({hi - lo:.3g} um tall at angle_deg = {c.angle_deg}) "
+                f"does not fit between the walls; expected a height below {H - 4*h:.3g} um")
         if lo < 2 * h or hi > H - 2 * h:
             raise ConfigError(
                 f"cells[{k}].center_um: the cell spans y in [{lo:.3g}, {hi:.3g}] um and reaches a "

@@ -89,6 +89,13 @@ class IBStepper:
         g = stokes.spaces.grid
         self.stokes, self.dt, self.kernel, self.scheme, self.guards = stokes, dt, kernel, scheme, guards
         self.lattice = ibl.Lattice(g.h, g.nx, g.ny)
+        if kernel == "fe":  # the FE variant: basis functions at X (exactly u_h(X))
+            from fem_rbc.ib.fe_transfer import fe_weights
+
+            sp_ = stokes.spaces
+            self._weights = lambda X: fe_weights(self.lattice, X, sp_.element, sp_.diagonal)
+        else:
+            self._weights = lambda X: ibl.weights(self.lattice, X, kernel)
         self.timings: dict[str, float] = defaultdict(float)
         if scheme == "implicit":
             from fem_rbc.ib.mobility import GreensTable
@@ -108,7 +115,7 @@ class IBStepper:
     def interpolate(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
         """U(X) = sum_j h^2 u(x_j) D_h(X - x_j)  (eq. 2.24)."""
         with self._timed("interpolate"):
-            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            W = self._weights(X.reshape(-1, 2))
             return ibl.interpolate(W, self.stokes.lattice_velocity(u)).reshape(X.shape)
 
     def move(self, X: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
@@ -123,7 +130,7 @@ class IBStepper:
     def spread(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
         """FE load of f_B = sum F_k D_h(X_k - x)  (eq. 2.21), lumped: b_j = h^2 f_B(x_j)."""
         with self._timed("spread"):
-            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            W = self._weights(X.reshape(-1, 2))
             return self.stokes.lattice_load(ibl.spread_load(W, F.reshape(-1, 2)))
 
     def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None):
@@ -171,7 +178,7 @@ class IBStepper:
 
         X = cells.X
         with self._timed("interpolate"):
-            W = ibl.weights(self.lattice, X.reshape(-1, 2), self.kernel)
+            W = self._weights(X.reshape(-1, 2))
             U_bg = ibl.interpolate(W, self.stokes.lattice_velocity(self.u_bg)).ravel()
         with self._timed("mobility"):
             M = self.greens.mobility(W)

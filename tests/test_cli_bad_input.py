@@ -70,6 +70,17 @@ def no_mesh(monkeypatch):
     monkeypatch.setattr(fem_rbc.run, "make_spaces", boom)
 
 
+@pytest.fixture
+def no_output(monkeypatch):
+    """Make opening the results folder fail loudly: a bad case must be rejected before that."""
+    import fem_rbc.run
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the results folder was opened for a bad case")
+
+    monkeypatch.setattr(fem_rbc.run, "RunFolder", boom)
+
+
 def test_corpus_size_and_headers():
     assert len(CORPUS) >= 28
     for p in CORPUS:
@@ -82,7 +93,7 @@ def test_corpus_size_and_headers():
 # --- the whole corpus, in-process ------------------------------------------------------------
 
 @pytest.mark.parametrize("case, expect", _params(CORPUS))
-def test_run_rejects(case, expect, tmp_path, capsys, no_mesh):
+def test_run_rejects(case, expect, tmp_path, capsys, no_mesh, no_output):
     out = tmp_path / "out"
     t0 = time.perf_counter()
     rc = main(["run", str(case), "--out", str(out)])
@@ -119,17 +130,19 @@ def test_directory_as_case_file(tmp_path, capsys):
     _check_message(capsys.readouterr().err, "case file not found")
 
 
-@pytest.mark.parametrize("item, expect", [
-    ("fluid.viscosity_g_cm_s=0", "fluid.viscosity_g_cm_s: 0 is out of range"),
-    ("fluid.viscosity_g_cm_s=[1", "--set fluid.viscosity_g_cm_s: the value '[1' is not valid"),
-    ("fluid.viscosity=1", "fluid.viscosity: unknown key"),
-    ("viscosity_g_cm_s", "--set viscosity_g_cm_s: expected section.key=value"),
-    ("cells.0.s_star=0.5", "--set cells.0.s_star: cells is not a section"),
+@pytest.mark.parametrize("case, item, expect", [
+    ("poiseuille_flow", "fluid.viscosity_g_cm_s=0", "fluid.viscosity_g_cm_s: 0 is out of range"),
+    ("poiseuille_flow", "fluid.viscosity_g_cm_s=[1",
+     "--set fluid.viscosity_g_cm_s: the value '[1' is not valid YAML"),
+    ("poiseuille_flow", "fluid.viscosity=1", "fluid.viscosity: unknown key"),
+    ("poiseuille_flow", "viscosity_g_cm_s", "--set viscosity_g_cm_s: expected section.key=value"),
+    ("poiseuille_flow", "cells.0.s_star=0.5", "cells: expected a list, got dict"),
+    ("demo_shear", "cells.0.s_star=0.5", "--set cells.0.s_star: cells is not a section"),
+    ("demo_shear", "cells=[{s_star: 0.7, center_um: [14.0, 1.0]}]", "cells[0].center_um: the cell"),
 ])
-def test_bad_set_override(item, expect, tmp_path, capsys, no_mesh):
+def test_bad_set_override(case, item, expect, tmp_path, capsys, no_mesh):
     out = tmp_path / "out"
-    rc = main(["run", str(ROOT / "cases" / "poiseuille_flow.yaml"), "--out", str(out),
-               "--set", item])
+    rc = main(["run", str(ROOT / "cases" / f"{case}.yaml"), "--out", str(out), "--set", item])
     cap = capsys.readouterr()
     assert rc == EXIT_BAD_INPUT
     _check_message(cap.err, expect)

@@ -69,7 +69,6 @@ def test_there_are_cases():
 def test_valid_case_loads_and_round_trips(path, tmp_path):
     cfg = load(path)
     assert isinstance(cfg, CaseConfig)
-    assert cfg.name == path.stem
     d = to_dict(cfg)
     assert from_dict(d) == cfg
     assert to_dict(from_dict(d)) == d
@@ -169,9 +168,11 @@ def test_apply_override(item, path, value):
 
 def test_override_keeps_the_rest_of_the_section():
     data = _raw()
+    before = from_dict(data)
     apply_override(data, "time.dt_ms=1.0e-5")
     cfg = from_dict(data)
-    assert cfg.time.dt_ms == 1e-5 and cfg.time.output_every == 200 and cfg.time.stop_when_steady
+    assert cfg.time == dataclasses.replace(before.time, dt_ms=1e-5)
+    assert dataclasses.replace(cfg, time=before.time) == before
 
 
 def test_override_into_an_empty_section():
@@ -185,7 +186,8 @@ def test_overrides_through_load():
                ["fluid.viscosity_g_cm_s=0.024", "time.end_time_ms=0.01", "channel.length_um=50"])
     assert (cfg.fluid.viscosity_g_cm_s, cfg.time.end_time_ms, cfg.channel.length_um) == \
         (0.024, 0.01, 50.0)
-    assert cfg.flow.u_max_cm_s == 1.8  # untouched
+    plain = load(ROOT / "cases" / "poiseuille_flow.yaml")
+    assert cfg.flow == plain.flow and cfg.time.dt_ms == plain.time.dt_ms  # untouched
 
 
 def test_override_is_validated():

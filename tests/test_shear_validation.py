@@ -1,0 +1,52 @@
+"""§3.1 on coarse settings: a tank-treading cell in shear reaches a steady angle that rises with
+s* and falls with confinement (Fig. 3.4 trend), close to the 2D Keller-Skalak ellipse when
+unconfined, with the cell area conserved."""
+
+from __future__ import annotations
+
+import pytest
+
+from fem_rbc import config
+from fem_rbc.analysis.theory import keller_skalak_angle_for_reduced_area
+from fem_rbc.run import run_case
+
+BASE = {
+    "name": "coarse_shear",
+    "channel": {"length_um": 20.0, "height_um": 14.0, "points_per_10um": 20},
+    "flow": {"model": "stokes", "drive": "shear", "shear_rate_per_s": 500.0},
+    "ib": {"scheme": "implicit"},
+    "time": {"dt_ms": 4e-3, "end_time_ms": 24.0, "output_every": 50, "checkpoint_every": 10**6,
+             "stop_when_steady": True, "steady_window_strain": 1.0, "steady_tol_deg": 0.2},
+    "output": {"fields": False},
+}
+
+
+def steady_angle(tmp_path, s_star: float, height: float) -> dict:
+    data = {**BASE, "channel": {**BASE["channel"], "height_um": height},
+            "cells": [{"s_star": s_star, "center_um": [10.0, height / 2], "angle_deg": 20.0}]}
+    res = run_case(config.from_dict(data), tmp_path / f"s{s_star}_{height}")
+    assert res.summary["steady"], res.summary
+    return res.summary
+
+
+@pytest.fixture(scope="module")
+def angles(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("shear")
+    return {key: steady_angle(tmp, *key) for key in ((0.6, 14.0), (0.9, 14.0), (0.6, 7.0))}
+
+
+def test_angle_rises_with_swelling_ratio(angles):
+    assert angles[(0.9, 14.0)]["steady_angle_deg"] > angles[(0.6, 14.0)]["steady_angle_deg"] + 3
+
+
+def test_angle_falls_with_confinement(angles):
+    assert angles[(0.6, 7.0)]["steady_angle_deg"] < angles[(0.6, 14.0)]["steady_angle_deg"] - 1
+
+
+def test_area_conserved_and_near_keller_skalak(angles):
+    for key, s in angles.items():
+        assert s["area_drift"] < 0.005, key
+    # moderately confined (R0/w = 0.4): within 6 deg of the unbounded fixed-shape theory
+    for s_star in (0.6, 0.9):
+        theory = keller_skalak_angle_for_reduced_area(s_star)
+        assert abs(angles[(s_star, 14.0)]["steady_angle_deg"] - theory) < 6.0

@@ -1,0 +1,111 @@
+"""The IB time stepper: guards trigger with a clear cause, the mobility of the Green's table
+equals the FE solve, the linearly implicit scheme agrees with the explicit one where both are
+stable and stays stable far beyond the explicit limit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem_rbc import units
+from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from fem_rbc.ib import lattice as ibl
+from fem_rbc.ib.mobility import force_jacobian
+from fem_rbc.membrane import diagnostics as dg
+from fem_rbc.membrane import model, shapes
+from fem_rbc.stepper import CellState, Guards, IBStepper, UnstableError
+from tests.conftest import cached_spaces
+
+K = units.dissertation_membrane_constants()
+SHEAR = 5e-4  # 500/s in 1/us
+H = 10.0
+
+
+def _cell(s_star=0.7, centre=(10.0, 5.0), angle=30.0):
+    X = shapes.place(shapes.reference_shape(s_star), centre, angle)[None]
+    p = shapes.reference_params(s_star, k_b=K.k_b, k_l=K.k_l, k_s=K.k_s)
+    return CellState(X, p)
+
+
+@pytest.fixture(scope="module")
+def shear_stokes():
+    sp_ = cached_spaces(20.0, H, 32, "taylor_hood")
+    Uw = units.couette_wall_speed(SHEAR, H)
+    return StokesSolver(sp_, StokesParams(mu=1.2, u_bottom=-Uw, u_top=Uw))
+
+
+def _run(stokes, scheme, dt, n, cells=None):
+    st = IBStepper(stokes, dt, scheme=scheme, guards=Guards(wall_gap=0.3))
+    cells = cells or _cell()
+    flow = st.initial_flow(cells)
+    for _ in range(n):
+        flow, cells = st.step(flow, cells)
+    return flow, cells
+
+
+@pytest.mark.parametrize("what", ["nan", "strain", "area", "wall"])
+def test_guards_trigger(shear_stokes, what):
+    st = IBStepper(shear_stokes, 0.01, guards=Guards(0.5, 0.05, 0.3))
+    cells = _cell()
+    flow = st.initial_flow(cells)
+    X = cells.X.copy()
+    if what == "nan":
+        X[0, 3, 0] = np.nan
+    elif what == "strain":
+        X[0, 3] += 0.2  # one node pulled by ~ l0: strain ~ 0.9
+    elif what == "area":
+        c = dg.centroid(X[0])
+        X[0] = c + (X[0] - c) * 0.95  # area -10 %, strain -5 %
+    else:
+        X[0, :, 1] -= X[0, :, 1].min() - 0.1  # touch the bottom wall
+    with pytest.raises(UnstableError) as exc:
+        st.check(flow, CellState(X, cells.params, cells.area0))
+    expected = {"nan": "NaN", "strain": "strain", "area": "area", "wall": "wall"}[what]
+    assert expected in exc.value.cause
+
+
+def test_greens_mobility_equals_fe_solve(shear_stokes):
+    st = IBStepper(shear_stokes, 0.01, scheme="implicit")
+    rng = np.random.default_rng(0)
+    X = np.c_[rng.uniform(-1, 21, 40), rng.uniform(0.5, 9.5, 40)]
+    F = rng.normal(size=X.shape)
+    W = ibl.weights(st.lattice, X)
+    M = st.greens.mobility(W)
+    u, _ = shear_stokes.solve(shear_stokes.lattice_load(ibl.spread_load(W, F)))
+    U = ibl.interpolate(W, shear_stokes.lattice_velocity(u - st.u_bg))
+    # the table holds A^-1 columns exactly: agreement to round-off of the LU solves
+    assert np.abs(M @ F.ravel() - U.ravel()).max() < 1e-10 * np.abs(U).max()
+    assert np.abs(M - M.T).max() < 1e-10 * np.abs(M).max()  # adjoint S, J: symmetric
+
+
+def test_force_jacobian_matches_finite_difference():
+    c = _cell(0.481)
+    Kc = force_jacobian(model.membrane_forces, c.X, c.params)
+    d = np.random.default_rng(2).normal(size=c.X.shape) * 1e-6
+    dF = (model.membrane_forces(c.X + d, c.params) - model.membrane_forces(c.X - d, c.params)) / 2
+    lin = Kc[0] @ d.ravel()
+    assert np.abs(dF.ravel() - lin).max() < 1e-5 * np.abs(lin).max()  # O(|d|^2) remainder
+
+
+def test_implicit_agrees_with_explicit_and_is_stable_beyond(shear_stokes):
+    # explicit Euler at a stable step vs implicit at 100x that step, same final time
+    _, ce = _run(shear_stokes, "euler", 0.02, 1000)
+    _, ci = _run(shear_stokes, "implicit", 2.0, 10)
+    te, ti = dg.inclination_deg(ce.X[0]), dg.inclination_deg(ci.X[0])
+    assert abs(te - ti) < 0.05, (te, ti)  # 20 us: both first order, dt*shear = 1e-3
+    assert np.abs(dg.centroid(ce.X) - dg.centroid(ci.X)).max() < 1e-3
+    # explicit at the implicit step blows up (caught by a guard, not NaN)
+    with pytest.raises(UnstableError):
+        _run(shear_stokes, "euler", 2.0, 10)
+
+
+def test_fe_kernel_runs_and_tracks_peskin(shear_stokes):
+    """The FE-basis transfer is a consistent alternative: same tank-treading start within a
+    fraction of a degree (both resolve the cell with R0/h ~ 9)."""
+    st = IBStepper(shear_stokes, 2.0, kernel="fe", scheme="implicit")
+    c = _cell()
+    flow = st.initial_flow(c)
+    for _ in range(10):
+        flow, c = st.step(flow, c)
+    _, cp = _run(shear_stokes, "implicit", 2.0, 10)
+    assert abs(dg.inclination_deg(c.X[0]) - dg.inclination_deg(cp.X[0])) < 0.5
