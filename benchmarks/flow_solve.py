@@ -53,8 +53,9 @@ N_WARM = 3
 VARIANTS = (
     ("mumps_lu_default", "lu", "mumps", {}),
     ("mumps_lu_amd", "lu", "mumps", {"mat_mumps_icntl_7": 0}),
-    ("mumps_lu_amf", "lu", "mumps", {"mat_mumps_icntl_7": 2}),
+    ("mumps_lu_icntl6_5", "lu", "mumps", {"mat_mumps_icntl_6": 5}),
     ("mumps_ldlt_default", "cholesky", "mumps", {}),
+    ("mumps_ldlt_pord", "cholesky", "mumps", {"mat_mumps_icntl_7": 4}),
     ("superlu_dist_lu", "lu", "superlu_dist", {}),
 )
 
@@ -172,12 +173,12 @@ def run_case(length: float, height: float, ppu: int, element: str, n_steps: int,
         else:
             # one FGMRES step costs ~1 s (alpha = 0) to ~15 s (alpha = 1): few steps; the first
             # solve also factorises the velocity block (PETSc sets the sub-KSPs up lazily)
-            few = 5 if alpha == 0 else 1
             t0 = time.perf_counter()
             try:
                 samples, u = time_steps(s, f, alpha, 0, 1)
                 rec["first_solve_s"] = round(time.perf_counter() - t0, 3)
-                samples, u = time_steps(s, f, alpha, 0, few)
+                if alpha == 0:
+                    samples, u = time_steps(s, f, alpha, 0, 5)
                 rec["iterations"] = s.ksp.getIterationNumber()
             except RuntimeError as err:  # KSP did not converge within max_it
                 rec["error"] = str(err)
@@ -190,11 +191,11 @@ def run_case(length: float, height: float, ppu: int, element: str, n_steps: int,
         destroy(s)
 
 
-def run_variants(element: str, n_rounds: int) -> None:
-    """Direct solvers on the reference case's stationary reduced matrix, solves interleaved."""
+def run_variants(element: str, alpha: int, n_rounds: int) -> None:
+    """Direct solvers on the reference case's reduced matrix, their solves interleaved."""
     length, height, ppu = REFERENCE_CASE
     spaces = make_spaces(ChannelGrid(length, height, ppu), element)
-    s = StokesSolver(spaces, StokesParams(mu=MU, rho=RHO))
+    s = StokesSolver(spaces, StokesParams(mu=MU, rho=RHO, alpha=alpha, dt=DT))
     b = s.S.createVecLeft()
     b.setArray(np.random.default_rng(7).standard_normal(s.n_ur + s.n_pr))
     opts = PETSc.Options()
@@ -212,8 +213,8 @@ def run_variants(element: str, n_rounds: int) -> None:
         try:
             ksp.setUp()
         except PETSc.Error as err:
-            emit({"benchmark": "flow_solve_direct_options", "element": element, "variant": name,
-                  "error": f"PETSc error {err.ierr}"})
+            emit({"benchmark": "flow_solve_direct_options", "element": element, "alpha": alpha,
+                  "variant": name, "error": f"PETSc error {err.ierr}"})
             ksp.destroy()
             continue
         finally:
@@ -238,8 +239,8 @@ def run_variants(element: str, n_rounds: int) -> None:
         med, mn = stats_ms(samples)
         diff = float(np.abs(x.getArray() - x_ref).max() / np.abs(x_ref).max())
         length, height, ppu = REFERENCE_CASE
-        emit({"benchmark": "flow_solve_direct_options", "element": element, "variant": name,
-              "length_um": length, "height_um": height, "points_per_10um": ppu,
+        emit({"benchmark": "flow_solve_direct_options", "element": element, "alpha": alpha,
+              "variant": name, "length_um": length, "height_um": height, "points_per_10um": ppu,
               "n_reduced": s.n_ur + s.n_pr, **rec, "solve_ms_median": round(med, 3),
               "solve_ms_min": round(mn, 3), "n_steps": len(samples),
               "rel_diff_vs_default": diff, **machine(), **stamp()})
@@ -260,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
                      fieldsplit=(length, height, ppu) == REFERENCE_CASE and not args.quick)
     if not args.quick:
         for element in ELEMENTS:
-            run_variants(element, args.steps)
+            for alpha in (0, 1):
+                run_variants(element, alpha, args.steps)
     print(f"# total {time.perf_counter() - t_start:.1f} s", file=sys.stderr)
     return 0
 

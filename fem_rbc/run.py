@@ -57,8 +57,10 @@ def cell_rows(flow: FlowState, cells: CellState, strain_rate: float) -> list[lis
 
 
 def run_case(cfg: cfgmod.CaseConfig, out: str | Path, mode: str = "new",
-             comm: MPI.Comm = MPI.COMM_WORLD, stream=sys.stdout) -> RunResult:
-    """Run `cfg`, writing into `out`.  mode: "new", "overwrite" or "resume"."""
+             comm: MPI.Comm = MPI.COMM_WORLD, stream=None) -> RunResult:
+    """Run `cfg`, writing into `out`.  mode: "new", "overwrite" or "resume"; progress goes to
+    `stream` (default: the current sys.stdout)."""
+    stream = sys.stdout if stream is None else stream
     wall0 = time.perf_counter()
     ph = scene.physics(cfg)
     groups = scene.dimensionless_groups(cfg, ph)

@@ -116,6 +116,10 @@ def build_cells(cfg: CaseConfig) -> Cells | None:
         if Xc[:, 0].max() - Xc[:, 0].min() > L - 4 * h:
             raise ConfigError(f"cells[{k}].r0_um: the cell is longer than the channel "
                               f"(length_um = {L})")
+        if _self_intersecting(Xc):
+            raise ConfigError(f"cells[{k}].s_star: the reference shape at s* = {c.s_star} crosses "
+                              f"itself with n_nodes = {c.n_nodes}; expected a larger s* "
+                              "(about 0.3 or more for N = 76)")
         k_ = units.dissertation_membrane_constants(c.k_b_multiple)
         p = shapes.reference_params(c.s_star, c.n_nodes, c.r0_um, k_b=k_.k_b,
                                     k_l=k_.k_l * c.k_l_multiple, k_s=k_.k_s * c.k_s_multiple)
@@ -126,6 +130,23 @@ def build_cells(cfg: CaseConfig) -> Cells | None:
     params = model.SpringParams(*(np.array([getattr(p, f) for p in plist], dtype=float)
                                   for f in ("k_l", "k_b", "k_s", "l0", "s_e")))
     return Cells(X, params, np.array([c.s_star for c in cfg.cells]))
+
+
+def _self_intersecting(X: np.ndarray) -> bool:
+    """True if two non-adjacent edges of the closed polygon X (N, 2) cross."""
+    a, b = X, np.roll(X, -1, axis=0)
+    n = len(X)
+
+    def orient(p, q, r):  # sign of the cross product (q - p) x (r - p), broadcast
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+    A, B = a[:, None], b[:, None]
+    C, D = a[None, :], b[None, :]
+    cross = (orient(A, B, C) * orient(A, B, D) < 0) & (orient(C, D, A) * orient(C, D, B) < 0)
+    idx = np.arange(n)
+    near = np.abs(idx[:, None] - idx[None, :]) % (n - 1) <= 1
+    return bool((cross & ~near).any())
 
 
 def _check_overlap(X: np.ndarray, L: float) -> None:

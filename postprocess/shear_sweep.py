@@ -3,7 +3,7 @@
     python postprocess/shear_sweep.py --out results/shear_sweep [--shear-rate 500] [--quick]
 
 Each (s*, confinement) runs cases/shear_tanktreading.yaml with overrides (channel height
-14 um -> R0/w = 0.4, 7 um -> 0.8; s*) until the angle is steady, then the angles are drawn
+14 um -> R0/w = 0.4, 7 um -> 0.8; s*; --length, --ppu) until the angle is steady, then the angles are drawn
 against s* with the 2D Keller-Skalak ellipse of equal reduced area (fem_rbc.analysis.theory).
 Results are re-plotted from the CSV without re-running (--plot-only).
 """
@@ -27,11 +27,13 @@ S_STARS = (0.481, 0.6, 0.7, 0.8, 0.9, 1.0)
 HEIGHTS = {0.4: 14.0, 0.8: 7.0}
 
 
-def run_one(out: Path, s: float, conf: float, extra: list[str]) -> dict:
+def run_one(out: Path, s: float, conf: float, extra: list[str], length: float = 112.0,
+            ppu: int = 80) -> dict:
     H = HEIGHTS[conf]
     folder = out / f"s{s:g}_c{conf:g}"
-    sets = [f"channel.height_um={H}", f"cells=[{{s_star: {s}, center_um: [56.0, {H / 2}], "
-            f"angle_deg: 30.0}}]"] + extra
+    sets = [f"channel.height_um={H}", f"cells=[{{s_star: {s}, center_um: [{length / 2}, {H / 2}], "
+            f"angle_deg: 30.0}}]", f"channel.length_um={length}",
+            f"channel.points_per_10um={ppu}"] + extra
     cmd = [sys.executable, "-m", "fem_rbc", "run", str(ROOT / "cases/shear_tanktreading.yaml"),
            "--out", str(folder), "--overwrite"] + [a for x in sets for a in ("--set", x)]
     subprocess.run(cmd, check=False)
@@ -64,15 +66,18 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results/shear_sweep")
     ap.add_argument("--set", action="append", default=[], help="extra case overrides")
     ap.add_argument("--plot-only", action="store_true")
+    ap.add_argument("--length", type=float, default=112.0, help="channel length [um]")
+    ap.add_argument("--ppu", type=int, default=80, help="grid points per 10 um")
+    ap.add_argument("--confinement", type=float, nargs="+", default=list(HEIGHTS))
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = out / "steady_angles.csv"
     if not args.plot_only:
         rows = []
-        for conf in HEIGHTS:
+        for conf in args.confinement:
             for s in S_STARS:
-                rows.append(run_one(out, s, conf, args.set))
+                rows.append(run_one(out, s, conf, args.set, args.length, args.ppu))
                 with table.open("w", newline="") as fh:
                     w = csv.DictWriter(fh, fieldnames=list(rows[0]))
                     w.writeheader()

@@ -296,7 +296,6 @@ def test_every_range_is_enforced(prefix, name, meta, typ):
     ({"channel": {"length_um": 0.625, "points_per_10um": 64}},
      "channel.length_um: 0.625 um must be an even number (>= 8) of grid steps"),
     ({"cells": [{"center_um": [50, -1]}]}, "cells[0].center_um: y = -1.0 is outside"),
-    ({"cells": [{"r0_um": 5}]}, "cells[0].r0_um: a cell of radius 5.0 um does not fit"),
     ({"channel": {"points_per_10um": 8, "length_um": 100, "height_um": 20}},
      "cells[0].r0_um: resolution too coarse for the kernel support"),
 ])

@@ -18,7 +18,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 SMALL_CELL = ["--set", "channel.length_um=20", "--set", "channel.height_um=10",
               "--set", "channel.points_per_10um=32", "--set", "cells=[{s_star: 0.7, "
-              "center_um: [10.0, 5.0], angle_deg: 30.0}]", "--set", "time.stop_when_steady=false"]
+              "center_um: [10.0, 5.0], angle_deg: 30.0}]", "--set", "time.stop_when_steady=false",
+              "--set", "ib.scheme=euler", "--set", "time.dt_ms=2e-5"]
 
 
 def fem_rbc(*args, timeout=300, mpi=0):

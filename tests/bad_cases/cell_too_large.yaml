@@ -1,5 +1,5 @@
-# expect: cells[0].r0_um: a cell of radius 7.0 um does not fit
-# demo_shear, R0 = 7 um in a 14 um channel
+# expect: cells[0].r0_um: the cell (17.4 um tall at angle_deg = 30.0) does not fit between the walls
+# demo_shear, R0 = 10 um in a 14 um channel (the placed cell is 17.4 um tall)
 name: demo_shear
 channel: {length_um: 28.0, height_um: 14.0, points_per_10um: 40}
 fluid: {density_g_cm3: 1.0, viscosity_g_cm_s: 0.012}
@@ -7,4 +7,4 @@ flow: {model: stokes, drive: shear, shear_rate_per_s: 5000.0, element: taylor_ho
 time: {dt_ms: 2.0e-5, end_time_ms: 2.0, output_every: 200, checkpoint_every: 2000,
        stop_when_steady: true, steady_window_strain: 1.0, steady_tol_deg: 0.2}
 cells:
-  - {s_star: 0.7, center_um: [14.0, 7.0], angle_deg: 30.0, r0_um: 7.0}
+  - {s_star: 0.7, center_um: [14.0, 7.0], angle_deg: 30.0, r0_um: 10.0}

@@ -1,5 +1,4 @@
 # expect: cells[0].s_star
-# xfail: KNOWN BUG, not yet rejected: for s* <= ~0.25 (N = 76) the reference shape crosses itself
 # demo_shear with s* = 0.2: the relaxed membrane polygon of fem_rbc.membrane.shapes is not simple
 # (measured: s* = 0.28 simple, 0.25 / 0.2 / 0.1 self-intersecting), yet the run starts.
 name: demo_shear
