@@ -25,8 +25,9 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
     }
     if cfg.cells:
         est = stable_dt_estimate(cfg)
-        info["stability"] = {"estimated_max_dt_us": est, "dt_us": ph.dt,
-                             "dt_over_limit": ph.dt / est,
+        info["stability"] = {"scheme": cfg.ib.scheme, "explicit_max_dt_us": est,
+                             "dt_us": ph.dt, "dt_over_explicit_limit": ph.dt / est,
+                             "binding": cfg.ib.scheme != "implicit",
                              "steps_per_unit_strain": (1 / ph.shear_rate / ph.dt)
                              if ph.shear_rate else None}
         scene.build_cells(cfg)  # wall / overlap checks

@@ -60,7 +60,8 @@ class ChannelGrid:
 
 
 def _msh_path(grid: ChannelGrid, refined: bool) -> Path:
-    key = f"L{grid.length:g}_H{grid.height:g}_p{grid.points_per_10um}_{'fine' if refined else 'coarse'}"
+    kind = "fine" if refined else "coarse"
+    key = f"L{grid.length:g}_H{grid.height:g}_p{grid.points_per_10um}_{kind}"
     tag = hashlib.sha1(key.encode()).hexdigest()[:8]
     return MESH_CACHE / f"channel_{key}_{tag}.msh"
 

@@ -171,10 +171,16 @@ def run_case(cfg: cfgmod.CaseConfig, out: str | Path, mode: str = "new",
                 checkpoint(flow, cells)
     except UnstableError as exc:
         status = "unstable"
-        message = (f"unstable at {exc}. Likely cause: dt = {ph.dt:.3g} us is above the "
-                   f"explicit coupling limit (measured ~{stable_dt_estimate(cfg):.3g} us for this "
-                   f"membrane and grid, benchmarks/results/stability.jsonl); last good state "
-                   f"kept in checkpoint.npz")
+        if cfg.ib.scheme == "implicit":
+            cause = (f"dt = {ph.dt:.3g} us moves the membrane by {ph.dt * ph.shear_rate:.3g} "
+                     "strain per step; reduce time.dt_ms")
+        else:
+            cause = (f"dt = {ph.dt:.3g} us is above the explicit coupling limit (measured "
+                     f"~{stable_dt_estimate(cfg):.3g} us for this membrane and grid, "
+                     "benchmarks/results/stability.jsonl); reduce time.dt_ms or use "
+                     "ib.scheme: implicit")
+        message = (f"unstable at {exc}. Likely cause: {cause}; last good state kept in "
+                   "checkpoint.npz")
     except BaseException as exc:  # crash or Ctrl-C: say so, keep what was written
         summary.update(status="crashed", message=f"{type(exc).__name__}: {exc}",
                        steps=flow.step, t_us=flow.t)
@@ -238,15 +244,17 @@ def flow_summary(cfg, ph: scene.Physics, spaces, flow: FlowState) -> dict:
 
 
 def stable_dt_estimate(cfg) -> float:
-    """Explicit-coupling step limit [us], scaled from the measured one (benchmarks/stability).
+    """Explicit-coupling (euler) step limit [us], from the bisection in benchmarks/stability.py.
 
-    Measured: dt_max ~ 0.03 us for the dissertation's membrane (k_l = 50, k_s = 1e4 code units)
-    at h = 0.25 um, mu = 1.2; the limit scales like mu h / k_l.
+    Measured for the §3.1 shear cell (k_l = 50, k_s = 1e4 code units, mu = 1.2) with peskin4:
+    0.0387 us at h = 0.25 um and 0.0224 us at h = 0.125 um, i.e. dt_max ~ h^0.79; roma3 gives
+    0.53x.  Scaled linearly with mu and 1/k_l.  The implicit scheme has no such limit.
     """
     h = 10.0 / cfg.channel.points_per_10um
     mu = cfg.fluid.viscosity_g_cm_s * 100
     k_l = max((c.k_l_multiple for c in cfg.cells), default=1.0)
-    return 0.03 * (mu / 1.2) * (h / 0.25) / k_l
+    kernel = {"roma3": 0.53}.get(cfg.ib.kernel, 1.0)
+    return 0.0387 * (h / 0.25) ** 0.79 * (mu / 1.2) / k_l * kernel
 
 
 def _read_frames(folder: RunFolder) -> list:

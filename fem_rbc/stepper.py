@@ -87,7 +87,8 @@ class IBStepper:
         if scheme in ("midpoint", "implicit") and stokes.params.alpha != 0:
             raise ValueError(f"ib.scheme: {scheme} needs flow.model = stokes (stationary)")
         g = stokes.spaces.grid
-        self.stokes, self.dt, self.kernel, self.scheme, self.guards = stokes, dt, kernel, scheme, guards
+        self.stokes, self.dt, self.kernel = stokes, dt, kernel
+        self.scheme, self.guards = scheme, guards
         self.lattice = ibl.Lattice(g.h, g.nx, g.ny)
         if kernel == "fe":  # the FE variant: basis functions at X (exactly u_h(X))
             from fem_rbc.ib.fe_transfer import fe_weights

@@ -3,7 +3,8 @@
     python postprocess/shear_sweep.py --out results/shear_sweep [--shear-rate 500] [--quick]
 
 Each (s*, confinement) runs cases/shear_tanktreading.yaml with overrides (channel height
-14 um -> R0/w = 0.4, 7 um -> 0.8; s*; --length, --ppu) until the angle is steady, then the angles are drawn
+14 um -> R0/w = 0.4, 7 um -> 0.8; s*; --length, --ppu) until the angle is steady, then
+the angles are drawn
 against s* with the 2D Keller-Skalak ellipse of equal reduced area (fem_rbc.analysis.theory).
 Results are re-plotted from the CSV without re-running (--plot-only).
 """

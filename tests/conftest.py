@@ -8,7 +8,7 @@ import pytest
 from mpi4py import MPI
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def cached_spaces(length: float, height: float, ppu: int, element: str):
     from fem_rbc.flow.spaces import make_spaces
     from fem_rbc.mesh import ChannelGrid

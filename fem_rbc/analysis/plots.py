@@ -27,7 +27,8 @@ def read_cells_csv(path: Path) -> dict[str, np.ndarray]:
 def plot_run(folder: Path) -> list[Path]:
     folder = Path(folder)
     out: list[Path] = []
-    summary = json.loads((folder / "summary.json").read_text()) if (folder / "summary.json").exists() else {}
+    sfile = folder / "summary.json"
+    summary = json.loads(sfile.read_text()) if sfile.exists() else {}
     L, H = summary.get("channel_um", [None, None])
     if (folder / "cells.csv").exists():
         c = read_cells_csv(folder / "cells.csv")

@@ -77,7 +77,8 @@ def build_reduction(spaces: FlowSpaces, u_bottom: float = 0.0, u_top: float = 0.
     rows = np.nonzero(r >= 0)[0]
     n_ur = 2 * int(free_node.sum())
     K_u = sp.csr_matrix(
-        (np.ones(2 * len(rows)), (np.r_[2 * rows, 2 * rows + 1], np.r_[2 * r[rows], 2 * r[rows] + 1])),
+        (np.ones(2 * len(rows)),
+         (np.r_[2 * rows, 2 * rows + 1], np.r_[2 * r[rows], 2 * r[rows] + 1])),
         shape=(spaces.n_u, n_ur))
     g = wall_velocity(spaces, u_bottom, u_top)
     return Reduction(K_u, g, _pressure_reduction(spaces), lattice_dof)

@@ -178,7 +178,8 @@ class StokesSolver:
             b[self.n_ur:] = -self.const_p
             self.ksp.solve(self.b, self.x)
             if self.ksp.getConvergedReason() < 0:
-                raise RuntimeError(f"Stokes solve failed (KSP reason {self.ksp.getConvergedReason()})")
+                reason = self.ksp.getConvergedReason()
+                raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
             x = self.x.getArray()
             u[:] = self.red.K_u @ x[: self.n_ur] + self.red.g
             p[:] = self.red.K_p @ x[self.n_ur:]

@@ -41,7 +41,8 @@ def evaluate_function(f, points: np.ndarray) -> np.ndarray:
         idx = np.asarray(idx)
         mine = first[idx] == comm.rank
         if mine.any():
-            values[idx[mine]] = f.eval(pts[idx[mine]], np.asarray(cells)[mine]).reshape(-1, value_size)
+            vals = f.eval(pts[idx[mine]], np.asarray(cells)[mine])
+            values[idx[mine]] = vals.reshape(-1, value_size)
     if comm.size > 1:
         total = np.empty_like(values)
         comm.Allreduce(values, total, op=MPI.SUM)

@@ -73,7 +73,8 @@ class RunFolder:
 
     def write_summary(self, data: dict) -> None:
         if self.root:
-            atomic_write_text(self.file("summary.json"), json.dumps(_jsonable(data), indent=2) + "\n")
+            text = json.dumps(_jsonable(data), indent=2) + "\n"
+            atomic_write_text(self.file("summary.json"), text)
 
     def read_summary(self) -> dict:
         p = self.file("summary.json")

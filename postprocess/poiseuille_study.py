@@ -1,0 +1,124 @@
+"""§3.2 Poiseuille study (Figs 3.5-3.8): centroid trajectories and final shapes of a cell in
+plane Poiseuille flow for s* = 0.481 / 0.9, bending 0.1 / 1 k_b, u_max = 1.8 / 9.0 cm/s,
+released off-centre (y = 3 um, theta0 = 0) or at the centre (theta0 = 45 deg).
+
+    python postprocess/poiseuille_study.py --out results/poiseuille [--only NAME ...]
+           [--wall-strain 50] [--plot-only]
+
+Each run is cases/poiseuille_migration.yaml with overrides; the time step keeps the wall-shear
+strain per step at 2e-3 and the run lasts --wall-strain units of wall strain.  Writes
+trajectories.png, final_shapes.png and study.csv (final centroid, inclination, Taylor D, Re, Ca).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+H = 10.0
+
+
+def runs() -> dict[str, dict]:
+    out = {}
+    for s in (0.481, 0.9):
+        for kb in (0.1, 1.0):
+            for u in (1.8, 9.0):
+                for start, (y, th) in (("side", (3.0, 0.0)), ("centre", (5.0, 45.0))):
+                    out[f"s{s:g}_kb{kb:g}_u{u:g}_{start}"] = dict(s=s, kb=kb, u=u, y=y, th=th)
+    return out
+
+
+def run_one(out: Path, name: str, p: dict, wall_strain: float) -> None:
+    G = 4 * p["u"] * 1e-2 / H  # 1/us (u in cm/s -> um/us)
+    dt_us = 2e-3 / G
+    end_ms = wall_strain / G * 1e-3
+    sets = [f"flow.u_max_cm_s={p['u']}", f"time.dt_ms={dt_us * 1e-3:.6e}",
+            f"time.end_time_ms={end_ms:.6e}",
+            f"cells=[{{s_star: {p['s']}, center_um: [50.0, {p['y']}], angle_deg: {p['th']}, "
+            f"k_b_multiple: {p['kb']}}}]", "output.fields=false"]
+    cmd = [sys.executable, "-m", "fem_rbc", "run", str(ROOT / "cases/poiseuille_migration.yaml"),
+           "--out", str(out / name), "--overwrite"] + [a for x in sets for a in ("--set", x)]
+    subprocess.run(cmd, check=False)
+
+
+def collect(out: Path) -> list[dict]:
+    rows = []
+    for name, p in runs().items():
+        f = out / name / "summary.json"
+        if not f.exists():
+            continue
+        s = json.loads(f.read_text())
+        data = np.genfromtxt(out / name / "cells.csv", delimiter=",", names=True)
+        rows.append({"name": name, **p, "status": s["status"], "t_ms": s["t_us"] * 1e-3,
+                     "yc_final": float(data["yc"][-1]), "theta_final": float(data["theta_deg"][-1]),
+                     "taylor_D_final": float(data["taylor_D"][-1]), "Re": s["groups"]["Re"],
+                     "Ca": s["groups"]["Ca"], "area_drift": s.get("area_drift"),
+                     "wall_time_s": s["wall_time_s"]})
+    return rows
+
+
+def plot(out: Path, rows: list[dict]) -> None:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in rows:
+        d = np.genfromtxt(out / r["name"] / "cells.csv", delimiter=",", names=True)
+        ax.plot(d["t"], d["yc"], label=f"{r['name']} (Ca={r['Ca']:.3g})")
+    ax.axhline(H / 2, c="k", lw=0.5, ls="--")
+    ax.set(xlabel="t [ms]", ylabel="centroid y [um]", ylim=(0, H), title="migration")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out / "trajectories.png", dpi=130)
+    n = len(rows)
+    fig, axes = plt.subplots(n, 1, figsize=(5, 1.6 * n), squeeze=False)
+    for a, r in zip(axes[:, 0], rows):
+        X = np.load(out / r["name"] / "frames.npy")[-1][0]
+        c = X.mean(axis=0)
+        ring = np.vstack([X, X[:1]]) - [c[0], 0]
+        a.plot(ring[:, 0], ring[:, 1], "r-")
+        a.axhline(0, c="k")
+        a.axhline(H, c="k")
+        a.set_aspect("equal")
+        a.set_xlim(-8, 8)
+        a.set_title(f"{r['name']}: y_c = {r['yc_final']:.2f}, D = {r['taylor_D_final']:.2f}",
+                    fontsize=7)
+        a.set_xticks([])
+    fig.tight_layout()
+    fig.savefig(out / "final_shapes.png", dpi=130)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default="results/poiseuille")
+    ap.add_argument("--only", nargs="*", help="run names (default: all 16)")
+    ap.add_argument("--wall-strain", type=float, default=50.0)
+    ap.add_argument("--plot-only", action="store_true")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.plot_only:
+        for name, p in runs().items():
+            if not args.only or name in args.only:
+                run_one(out, name, p, args.wall_strain)
+    rows = collect(out)
+    if rows:
+        with (out / "study.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        plot(out, rows)
+    print(out / "trajectories.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
