@@ -59,9 +59,10 @@ def grid_of(cfg: CaseConfig) -> ChannelGrid:
 def dimensionless_groups(cfg: CaseConfig, ph: Physics) -> dict[str, float | None]:
     """Re, Ca, confinement R0/w, s*, lambda, Phi as chapters 3-4 define them.
 
-    Re = rho U H/mu with U = wall-speed difference x ... : for shear, U = shear_rate * H (§3.1,
-    "U = gamma x L" with L the channel width); for Poiseuille the dissertation's quoted values
-    use the mean velocity 2/3 u_max (see fem_rbc.units).  Ca = mu G R0^3/B with B = k_b l0/4.
+    Re = rho U H/mu: for shear U = shear_rate * H (§3.1: "U = gamma x L", L the channel
+    width); for Poiseuille U = 2/3 u_max, the mean velocity, which is what the dissertation's
+    quoted values use (see fem_rbc.units).  Ca = mu G R0^3/B with B = k_b l0/4 and G the shear
+    rate (shear) or the wall shear rate 4 u_max/H (Poiseuille), for the first cell.
     """
     H = cfg.channel.height_um
     if cfg.flow.drive == "shear":
