@@ -16,12 +16,15 @@ parts, timed directly on the solver's attributes (stokes.py itself is not touche
 * ``expand``: ``u = K_u u_r + g``, ``p = K_p p_r``, minus its mean.
 
 On 100 x 10 um at 64 points per 10 um it also times the ``fieldsplit`` solver (fewer steps: one
-step costs seconds) and compares direct-solver variants on the same reduced matrix, interleaved
-round by round so that the load of other processes hits every variant alike (MUMPS LU with the
-default ordering, AMD, AMF, MUMPS LDL^T, SuperLU_dist).
+step costs seconds) and compares direct-solver variants of ``VARIANTS`` on the same reduced matrix
+(MUMPS LU with its default ordering PORD, with AMD, with the ICNTL(6) = 5 column permutation,
+MUMPS LDL^T, SuperLU_dist), their back-substitutions interleaved round by round so that the load
+of other processes hits every variant alike.  The MUMPS of this PETSc has no METIS/SCOTCH:
+ICNTL(7) = 3, 5 fall back to PORD.
 
-One JSON line per result on stdout.  Usage:
-``python benchmarks/flow_solve.py [--steps 30] [--quick] | tee benchmarks/results/flow_solve.jsonl``
+One JSON line per result on stdout (``maxrss_mb`` is the process peak so far).  Usage:
+``python benchmarks/flow_solve.py [--steps 30] [--quick] [--large]
+| tee benchmarks/results/flow_solve.jsonl``  (~4 min on 2 busy cores; --large adds ~2 min)
 """
 
 from __future__ import annotations
@@ -44,7 +47,8 @@ from fem_rbc.mesh import ChannelGrid, _msh_path
 
 ELEMENTS = ("taylor_hood", "p1_iso_p2")
 #: (length um, height um, points per 10 um)
-CASES = ((100.0, 10.0, 32), (100.0, 10.0, 64), (112.0, 14.0, 80), (100.0, 10.0, 128))
+CASES = ((100.0, 10.0, 32), (100.0, 10.0, 64), (112.0, 14.0, 80), (100.0, 10.0, 96))
+LARGE_CASES = ((100.0, 10.0, 128),)  # --large: ~2 GB, ~2 more minutes on 2 cores
 QUICK_CASES = ((100.0, 10.0, 32), (100.0, 10.0, 64))
 REFERENCE_CASE = (100.0, 10.0, 64)
 MU, RHO, DT = 1.2, 1.0, 0.01  # plasma in code units (fem_rbc.units), dt = 0.01 us
@@ -158,7 +162,8 @@ def run_case(length: float, height: float, ppu: int, element: str, n_steps: int,
             "mesh_cached": cached}
     solvers = [("mumps", 0), ("mumps", 1)]
     if fieldsplit:
-        solvers += [("fieldsplit", 0), ("fieldsplit", 1)]
+        # alpha = 1 only for Taylor-Hood: FGMRES reaches max_it = 500 there (~12 s per step)
+        solvers += [("fieldsplit", 0)] + ([("fieldsplit", 1)] if element == "taylor_hood" else [])
     for name, alpha in solvers:
         prm = StokesParams(mu=MU, rho=RHO, alpha=alpha, dt=DT, solver=name)
         s = StokesSolver(spaces, prm)
@@ -253,16 +258,19 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=30, help="timed steps per result (>= 30)")
     ap.add_argument("--quick", action="store_true", help="only the two coarser grids, no extras")
+    ap.add_argument("--large", action="store_true", help="also 100 x 10 um at 128 per 10 um")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
-    for length, height, ppu in QUICK_CASES if args.quick else CASES:
+    cases = QUICK_CASES if args.quick else CASES + (LARGE_CASES if args.large else ())
+    for length, height, ppu in cases:
         for element in ELEMENTS:
             run_case(length, height, ppu, element, args.steps,
                      fieldsplit=(length, height, ppu) == REFERENCE_CASE and not args.quick)
     if not args.quick:
-        for element in ELEMENTS:
-            for alpha in (0, 1):
-                run_variants(element, alpha, args.steps)
+        # Taylor-Hood: the pattern does not depend on alpha; P1-iso-P2: alpha = 1 has the 7-point
+        # velocity pattern (the mass matrix fills the P1 stiffness zeros on the diagonals)
+        for element, alpha in (("taylor_hood", 0), ("p1_iso_p2", 1)):
+            run_variants(element, alpha, args.steps)
     print(f"# total {time.perf_counter() - t_start:.1f} s", file=sys.stderr)
     return 0
 

@@ -7,6 +7,8 @@ import functools
 import pytest
 from mpi4py import MPI
 
+import fem_rbc  # noqa: F401  (sets single-threaded BLAS before numpy loads)
+
 
 @functools.cache
 def cached_spaces(length: float, height: float, ppu: int, element: str):

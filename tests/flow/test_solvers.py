@@ -40,14 +40,15 @@ def _l2(vec: np.ndarray, spaces) -> float:
 def test_fieldsplit_matches_mumps(element):
     """Schur-complement FGMRES (rtol 1e-10) against the MUMPS LU solve, Poiseuille + random load.
 
-    FGMRES is right-preconditioned, so it stops on the true residual: ||r|| <= rtol ||b||, hence
-    ||x_fs - x|| / ||x|| <= cond_2(S) rtol.  On this coarse mesh cond_2(S) is computed exactly
-    (dense SVD of the reduced matrix) and is < 1e3, so the bound is < 1e-7; the MUMPS solution
-    itself is exact to ~cond * eps ~ 1e-13, negligible.
+    FGMRES is right-preconditioned, so it stops on the true residual r = b - S x_fs, ||r|| <=
+    rtol ||b||, and x_fs - x = -S^-1 r gives ||x_fs - x|| / ||x|| <= ||r|| / (sigma_min ||x||)
+    <= rtol ||b|| / (sigma_min ||x||) (<= cond_2(S) rtol, but sharper).  On this coarse mesh
+    sigma_min is computed exactly (dense SVD of the reduced matrix): the bound is ~7e-9, below
+    the asserted 1e-7; the MUMPS solution itself is exact to ~cond * eps ~ 1e-12, negligible.
     """
     sp_ = cached_spaces(10.0, 5.0, 16, element)
     fx = theory.poiseuille_force_for_umax(0.018, 5.0, MU)
-    f = _random_load(sp_, 11, scale=1e-3)
+    f = _random_load(sp_, 11, scale=1e-3)  # comparable to the body-force load per dof
     runs = {}
     for name in ("mumps", "fieldsplit"):
         s = StokesSolver(sp_, StokesParams(mu=MU, body_force=(fx, 0.0), solver=name, rtol=1e-10))
@@ -57,16 +58,22 @@ def test_fieldsplit_matches_mumps(element):
         runs[name] = (u, p, x_r, its, s)
     stats = None
     if COMM.rank == 0:
-        ip, ind, val = runs["mumps"][4].S.getValuesCSR()
+        s = runs["mumps"][4]
+        ip, ind, val = s.S.getValuesCSR()
         S = sp.csr_matrix((val, ind, ip), shape=(len(ip) - 1,) * 2).toarray()
+        b = s.b.getArray()
         x_m, x_f = runs["mumps"][2], runs["fieldsplit"][2]
-        stats = (float(np.linalg.cond(S)),
-                 float(np.linalg.norm(x_f - x_m) / np.linalg.norm(x_m)), runs["fieldsplit"][3])
-    cond, rel_reduced, its = COMM.bcast(stats, root=0)
-    assert cond * 1e-10 < 1e-7, cond  # the derived bound is within the asserted tolerance
+        sigma_min = float(np.linalg.svd(S, compute_uv=False)[-1])
+        nb, nx = float(np.linalg.norm(b)), float(np.linalg.norm(x_m))
+        stats = (float(np.linalg.norm(b - S @ x_f)) / nb,  # true relative residual of FGMRES
+                 nb / (sigma_min * nx),  # the bound's amplification ||b|| / (sigma_min ||x||)
+                 float(np.linalg.norm(x_f - x_m)) / nx, runs["fieldsplit"][3])
+    res, amp, rel, its = COMM.bcast(stats, root=0)
     assert 0 < its < 500  # FGMRES converged (did not stop at max_it)
-    assert rel_reduced < cond * 1e-10, (rel_reduced, cond)
-    assert rel_reduced < 1e-7
+    assert res < 1.5e-10, res  # stopped on the true residual (1.5: Arnoldi vs true, round-off)
+    assert amp * 1e-10 < 1e-7, amp  # the derived a-priori bound is within the tolerance
+    assert rel <= 1.01 * amp * res + 1e-14, (rel, amp, res)  # and the measured error obeys it
+    assert rel < 1e-7
     (u_m, p_m, *_), (u_f, p_f, *_) = runs["mumps"], runs["fieldsplit"]
     # the full vectors are 0/1 (periodic copies) and averaging maps of the reduced ones
     assert np.linalg.norm(u_f - u_m) < 1e-7 * np.linalg.norm(u_m)
@@ -93,7 +100,7 @@ def test_large_dt_approaches_stationary(element):
     H, rho = 5.0, 1.0
     sp_ = cached_spaces(10.0, H, 16, element)
     fx = theory.poiseuille_force_for_umax(0.018, H, MU)
-    f = _random_load(sp_, 5, scale=1e-4)  # small x-dependent part (~5 % of the response)
+    f = _random_load(sp_, 5, scale=1e-4)  # an x-dependent part (~0.3 % of |u_s|)
     u_s, _ = StokesSolver(sp_, StokesParams(mu=MU, body_force=(fx, 0.0))).solve(f)
     norm_s = _l2(u_s, sp_)
     ratios, bounds = [], []
@@ -105,9 +112,11 @@ def test_large_dt_approaches_stationary(element):
         c = rho / dt
         bounds.append(c / (c + MU * math.pi**2 / H**2))
     for r, b in zip(ratios, bounds):
-        # round-off of both solves (~1e-13 relative) is far below the 1e-4 .. 1e-3 being measured
-        assert 0.7 * b < r <= b * (1 + 1e-9), (ratios, bounds)
-    # O(1/dt): ten times the dt, a tenth of the difference (to O(eps) = 1e-3 relative)
+        # round-off of both solves (~1e-13 relative) is far below the 1e-4 .. 1e-3 being measured;
+        # measured r / b: 0.9988 (TH), 0.987 (P1-iso-P2)
+        assert 0.9 * b < r <= b * (1 + 1e-9), (ratios, bounds)
+    # O(1/dt): ten times the dt, a tenth of the difference, up to O(eps) = 1e-3 relative
+    # (r ~ c/(c + mu lam): r1/r2 = 10 (1 - 9e-4 ...); measured 9.991)
     assert 9.9 < ratios[0] / ratios[1] < 10.01, ratios
 
 
@@ -132,13 +141,14 @@ def test_reduced_velocity_exactly_periodic(element):
         a, b = u[2 * left + c], u[2 * right + c]
         assert np.array_equal(a, b), np.abs(a - b).max()
         assert np.abs(a).max() > 0  # not trivially zero on the periodic boundary
-    L = sp_.grid.length
-    pl = np.nonzero(np.isclose(sp_.p_nodes[:, 0], 0.0))[0]
-    pr = np.nonzero(np.isclose(sp_.p_nodes[:, 0], L))[0]
-    pl = pl[np.argsort(sp_.p_nodes[pl, 1])]
-    pr = pr[np.argsort(sp_.p_nodes[pr, 1])]
-    assert np.array_equal(sp_.p_nodes[pl, 1], sp_.p_nodes[pr, 1])
-    assert np.array_equal(p[pl], p[pr])
+    step = sp_.grid.h if element == "p1_iso_p2" else 2 * sp_.grid.h  # pressure-mesh spacing
+    pij = np.round(sp_.p_nodes / step).astype(int)
+    pindex = {(int(i), int(j)): n for n, (i, j) in enumerate(pij)}
+    pjs = np.unique(pij[:, 1])
+    pl = np.array([pindex[0, j] for j in pjs])
+    pr = np.array([pindex[int(pij[:, 0].max()), j] for j in pjs])
+    assert pij[:, 0].max() * step == pytest.approx(sp_.grid.length)
+    assert np.array_equal(p[pl], p[pr]), np.abs(p[pl] - p[pr]).max()
     assert np.abs(p[pl]).max() > 0
 
 
@@ -164,8 +174,9 @@ def test_startup_couette_first_order_in_time(element):
             u, _ = s.solve(None, u)
         assert np.abs(u[1::2]).max() < 1e-12 * U  # unidirectional: v = 0 to round-off
         errs.append(np.abs(u[0::2] - exact).max() / U)
-    assert errs[1] < 0.02, errs  # within 2 % of the wall speed with dt = 0.1
-    assert 1.7 < errs[0] / errs[1] < 2.3, errs  # first order in dt
+    # measured: 0.84 %, 0.43 % (TH), 0.82 %, 0.40 % (P1-iso-P2) of the wall speed
+    assert errs[1] < 0.01, errs  # within 1 % of the wall speed with dt = 0.1
+    assert 1.7 < errs[0] / errs[1] < 2.3, errs  # first order in dt (measured 1.98, 2.05)
 
 
 def test_p1_iso_p2_pressure_is_coarse_p1():
@@ -200,7 +211,5 @@ def test_p1_iso_p2_pressure_is_coarse_p1():
     assert scale > 0
     dev = np.abs(p[mid] - 0.5 * (p[ends[:, 0]] + p[ends[:, 1]])).max()
     assert dev < 1e-14 * scale, dev / scale
-    # the same test on the coarse vertices is not trivially satisfied: p is not fine-P1-linear
-    # along coarse edges by accident (a random load gives a rough pressure)
-    lin = np.abs(p[ends[:, 0]] - p[ends[:, 1]]).max()
-    assert lin > 1e-3 * scale
+    # not vacuous: p varies along the coarse edges (a random load gives a rough pressure)
+    assert np.abs(p[ends[:, 0]] - p[ends[:, 1]]).max() > 1e-2 * scale
