@@ -22,7 +22,8 @@ MUMPS LDL^T, SuperLU_dist), their back-substitutions interleaved round by round 
 of other processes hits every variant alike.  The MUMPS of this PETSc has no METIS/SCOTCH:
 ICNTL(7) = 3, 5 fall back to PORD.
 
-One JSON line per result on stdout (``maxrss_mb`` is the process peak so far).  Usage:
+One JSON line per result on stdout; every (case, element) and variant set runs in its own process
+(``maxrss_mb`` is that process's peak so far).  Usage:
 ``python benchmarks/flow_solve.py [--steps 30] [--quick] [--large]
 | tee benchmarks/results/flow_solve.jsonl``  (~4 min on 2 busy cores; --large adds ~2 min)
 """
@@ -35,6 +36,7 @@ import json
 import os
 import platform
 import resource
+import subprocess
 import sys
 import time
 
@@ -156,7 +158,7 @@ def run_case(length: float, height: float, ppu: int, element: str, n_steps: int,
     spaces = make_spaces(grid, element)
     setup_s = time.perf_counter() - t0
     rng = np.random.default_rng(1234)
-    f = 1e-3 * rng.standard_normal(spaces.n_u)  # random load (only its sparsity-free size matters)
+    f = 1e-3 * rng.standard_normal(spaces.n_u)  # dense random load; the cost is value-independent
     base = {"element": element, "length_um": length, "height_um": height, "points_per_10um": ppu,
             "n_full_dofs": spaces.n_u + spaces.n_p, "setup_s": round(setup_s, 4),
             "mesh_cached": cached}
@@ -254,25 +256,53 @@ def run_variants(element: str, alpha: int, n_rounds: int) -> None:
     destroy(s)
 
 
+def _child(args: list[str]) -> int:
+    """Run one job in a fresh interpreter, pass its JSON lines through; returns its exit code.
+
+    One process per job keeps ``maxrss_mb`` per job and the jobs independent (heap, caches).  It
+    also contains a crash seen once per full in-process run, at interpreter exit after the last
+    result ("corrupted double-linked list" in PetscGarbageCleanup / MPI_Comm_free), which did not
+    reproduce in any part of the run on its own.
+    """
+    proc = subprocess.run([sys.executable, __file__, *args], stdout=subprocess.PIPE, text=True)
+    for line in proc.stdout.splitlines():
+        print(line, flush=True)
+    if proc.returncode:
+        print(f"# child {args} exited with {proc.returncode}", file=sys.stderr)
+    return proc.returncode
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=30, help="timed steps per result (>= 30)")
     ap.add_argument("--quick", action="store_true", help="only the two coarser grids, no extras")
     ap.add_argument("--large", action="store_true", help="also 100 x 10 um at 128 per 10 um")
+    ap.add_argument("--case", help="internal: run one 'L,H,ppu,element' in this process")
+    ap.add_argument("--variants", help="internal: run the direct-solver variants 'element,alpha'")
     args = ap.parse_args(argv)
+    if args.case:
+        length, height, ppu, element = args.case.split(",")
+        key = (float(length), float(height), int(ppu))
+        run_case(*key, element, args.steps, fieldsplit=key == REFERENCE_CASE and not args.quick)
+        return 0
+    if args.variants:
+        element, alpha = args.variants.split(",")
+        run_variants(element, int(alpha), args.steps)
+        return 0
     t_start = time.perf_counter()
+    common = ["--steps", str(args.steps)] + (["--quick"] if args.quick else [])
     cases = QUICK_CASES if args.quick else CASES + (LARGE_CASES if args.large else ())
+    failed = 0
     for length, height, ppu in cases:
         for element in ELEMENTS:
-            run_case(length, height, ppu, element, args.steps,
-                     fieldsplit=(length, height, ppu) == REFERENCE_CASE and not args.quick)
+            failed += _child(["--case", f"{length},{height},{ppu},{element}", *common]) != 0
     if not args.quick:
         # Taylor-Hood: the pattern does not depend on alpha; P1-iso-P2: alpha = 1 has the 7-point
         # velocity pattern (the mass matrix fills the P1 stiffness zeros on the diagonals)
         for element, alpha in (("taylor_hood", 0), ("p1_iso_p2", 1)):
-            run_variants(element, alpha, args.steps)
-    print(f"# total {time.perf_counter() - t_start:.1f} s", file=sys.stderr)
-    return 0
+            failed += _child(["--variants", f"{element},{alpha}", *common]) != 0
+    print(f"# total {time.perf_counter() - t_start:.1f} s, {failed} failed jobs", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
