@@ -91,6 +91,11 @@ class StokesSolver:
     def __init__(self, spaces: FlowSpaces, params: StokesParams, comm: MPI.Comm = MPI.COMM_WORLD):
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
+        if params.solver == "fieldsplit" and params.alpha != 0:
+            # measured: the selfp Schur preconditioner does not converge in 500 iterations at
+            # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
+            raise ValueError("flow.solver: fieldsplit supports flow.model = stokes only; use "
+                             "mumps for unsteady_stokes")
         self.spaces, self.params, self.comm = spaces, params, comm
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -139,9 +144,14 @@ class StokesSolver:
         ksp.setOperators(self.S)
         pc = ksp.getPC()
         if self.params.solver == "mumps":
+            # S is symmetric (indefinite): LDL^T with PORD ordering has ~45 % fewer factor
+            # entries than LU and steps 7-29 % faster (benchmarks/results/flow_solve.jsonl)
+            self.S.setOption(PETSc.Mat.Option.SYMMETRIC, True)
             ksp.setType("preonly")
-            pc.setType("lu")
+            pc.setType("cholesky")
             pc.setFactorSolverType("mumps")
+            pc.setFactorSetUpSolverType()
+            pc.getFactorMatrix().setMumpsIcntl(7, 4)
         else:
             ksp.setType("fgmres")
             ksp.setTolerances(rtol=self.params.rtol, atol=0.0, max_it=500)

@@ -213,3 +213,11 @@ def test_p1_iso_p2_pressure_is_coarse_p1():
     assert dev < 1e-14 * scale, dev / scale
     # not vacuous: p varies along the coarse edges (a random load gives a rough pressure)
     assert np.abs(p[ends[:, 0]] - p[ends[:, 1]]).max() > 1e-2 * scale
+
+
+def test_fieldsplit_rejects_unsteady():
+    """fieldsplit's selfp Schur preconditioner does not converge at alpha = 1 (measured: 500
+    iterations, no convergence): it is refused with a clear message instead."""
+    sp_ = cached_spaces(10.0, 5.0, 16, "taylor_hood")
+    with pytest.raises(ValueError, match="fieldsplit supports flow.model = stokes only"):
+        StokesSolver(sp_, StokesParams(mu=MU, alpha=1, dt=0.1, solver="fieldsplit"))
