@@ -109,3 +109,22 @@ def test_fe_kernel_runs_and_tracks_peskin(shear_stokes):
         flow, c = st.step(flow, c)
     _, cp = _run(shear_stokes, "implicit", 2.0, 10)
     assert abs(dg.inclination_deg(c.X[0]) - dg.inclination_deg(cp.X[0])) < 0.5
+
+
+def test_time_order_euler_first_midpoint_second():
+    """Error of the centroid/angle at a fixed time against a fine midpoint reference: Euler
+    (eq. 2.25) halves with dt, the midpoint predictor-corrector quarters."""
+    sp_ = cached_spaces(20.0, H, 32, "taylor_hood")
+    Uw = units.couette_wall_speed(10 * SHEAR, H)  # faster shear: visible motion in 200 steps
+    stokes = StokesSolver(sp_, StokesParams(mu=1.2, u_bottom=-Uw, u_top=Uw))
+    T = 2.0
+
+    def final(scheme, dt):
+        _, c = _run(stokes, scheme, dt, int(round(T / dt)))
+        return c.X[0]
+
+    ref = final("midpoint", 0.0025)
+    err = {s: [np.abs(final(s, dt) - ref).max() for dt in (0.02, 0.01)]
+           for s in ("euler", "midpoint")}
+    assert 1.7 < err["euler"][0] / err["euler"][1] < 2.3, err
+    assert 3.2 < err["midpoint"][0] / err["midpoint"][1] < 4.8, err
