@@ -150,8 +150,10 @@ class StokesSolver:
             ksp.setType("preonly")
             pc.setType("cholesky")
             pc.setFactorSolverType("mumps")
-            pc.setFactorSetUpSolverType()
-            pc.getFactorMatrix().setMumpsIcntl(7, 4)
+            prefix = f"fem_rbc_stokes_{id(self)}_"
+            ksp.setOptionsPrefix(prefix)
+            PETSc.Options()[prefix + "mat_mumps_icntl_7"] = 4  # PORD ordering
+            ksp.setFromOptions()
         else:
             ksp.setType("fgmres")
             ksp.setTolerances(rtol=self.params.rtol, atol=0.0, max_it=500)
