@@ -94,17 +94,28 @@ class IBStepper:
             from fem_rbc.ib.fe_transfer import fe_weights
 
             sp_ = stokes.spaces
-            self._weights = lambda X: fe_weights(self.lattice, X, sp_.element, sp_.diagonal)
+            self._build_weights = lambda X: fe_weights(self.lattice, X, sp_.element,
+                                                       sp_.diagonal)
         else:
-            self._weights = lambda X: ibl.weights(self.lattice, X, kernel)
+            self._build_weights = lambda X: ibl.weights(self.lattice, X, kernel)
+        self._last_weights: tuple[np.ndarray, object] | None = None
         self.timings: dict[str, float] = defaultdict(float)
         if scheme == "implicit":
             from fem_rbc.ib.mobility import GreensTable
 
             t0 = time.perf_counter()
             self.greens = GreensTable(stokes)
-            self.u_bg = stokes.solve(None)[0]
             self.timings["greens_table_setup"] = time.perf_counter() - t0
+
+    def _weights(self, X: np.ndarray):
+        """W(X) of eqs. 2.21/2.24.  A step spreads at X^{n+1} and the next step interpolates at
+        the same X^{n+1}: the last matrix is reused when it is asked for the same (unmodified,
+        positions are never changed in place) array again."""
+        if self._last_weights is not None and self._last_weights[0] is X:
+            return self._last_weights[1]
+        W = self._build_weights(X.reshape(-1, 2))
+        self._last_weights = (X, W)
+        return W
 
     @contextmanager
     def _timed(self, name: str):
@@ -116,7 +127,7 @@ class IBStepper:
     def interpolate(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
         """U(X) = sum_j h^2 u(x_j) D_h(X - x_j)  (eq. 2.24)."""
         with self._timed("interpolate"):
-            W = self._weights(X.reshape(-1, 2))
+            W = self._weights(X)
             return ibl.interpolate(W, self.stokes.lattice_velocity(u)).reshape(X.shape)
 
     def move(self, X: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
@@ -131,7 +142,7 @@ class IBStepper:
     def spread(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
         """FE load of f_B = sum F_k D_h(X_k - x)  (eq. 2.21), lumped: b_j = h^2 f_B(x_j)."""
         with self._timed("spread"):
-            W = self._weights(X.reshape(-1, 2))
+            W = self._weights(X)
             return self.stokes.lattice_load(ibl.spread_load(W, F.reshape(-1, 2)))
 
     def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None):
@@ -179,8 +190,9 @@ class IBStepper:
 
         X = cells.X
         with self._timed("interpolate"):
-            W = self._weights(X.reshape(-1, 2))
-            U_bg = ibl.interpolate(W, self.stokes.lattice_velocity(self.u_bg)).ravel()
+            W = self._weights(X)
+            u_bg = self.stokes.lattice_velocity(self.greens.u_bg)
+            U_bg = ibl.interpolate(W, u_bg).ravel()
         with self._timed("mobility"):
             M = self.greens.mobility(W)
         F = self.force(X, cells.params).ravel()

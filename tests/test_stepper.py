@@ -72,7 +72,7 @@ def test_greens_mobility_equals_fe_solve(shear_stokes):
     W = ibl.weights(st.lattice, X)
     M = st.greens.mobility(W)
     u, _ = shear_stokes.solve(shear_stokes.lattice_load(ibl.spread_load(W, F)))
-    U = ibl.interpolate(W, shear_stokes.lattice_velocity(u - st.u_bg))
+    U = ibl.interpolate(W, shear_stokes.lattice_velocity(u - st.greens.u_bg))
     # the table holds A^-1 columns exactly: agreement to round-off of the LU solves
     assert np.abs(M @ F.ravel() - U.ravel()).max() < 1e-10 * np.abs(U).max()
     assert np.abs(M - M.T).max() < 1e-10 * np.abs(M).max()  # adjoint S, J: symmetric

@@ -33,7 +33,9 @@ class GreensTable:
         nx, ny = g.nx, g.ny
         self.nx, self.ny = nx, ny
         self.T = np.zeros((2, 2, 2, nx, ny + 1, ny + 1))
-        u_bg = stokes.lattice_velocity(stokes.solve(None)[0])
+        #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
+        self.u_bg = stokes.solve(None)[0]
+        u_bg = stokes.lattice_velocity(self.u_bg)
         load = np.zeros((nx * (ny + 1), 2))
         for par in (0, 1):
             for cs in (0, 1):
