@@ -35,3 +35,15 @@ def model_to_mesh(model, comm, rank: int = 0, gdim: int = 2):
         return out.mesh, out.cell_tags, out.facet_tags
     return out[0], out[1], out[2]
 
+
+
+
+def cell_vertices(mesh):
+    """(n_owned_cells, nodes_per_cell) geometry-node indices (0.5: an AdjacencyList, 0.9: an
+    array)."""
+    import numpy as np
+
+    imap = mesh.topology.index_map(mesh.topology.dim)
+    dm = mesh.geometry.dofmap
+    arr = np.asarray(dm.array if hasattr(dm, "array") else dm)
+    return arr.reshape(imap.size_local + imap.num_ghosts, -1)[: imap.size_local]

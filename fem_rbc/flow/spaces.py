@@ -72,9 +72,7 @@ def gather_owned(comm: MPI.Comm, a: np.ndarray) -> np.ndarray:
 def _diagonal_direction(mesh, step: float) -> int:
     """+1 if every triangle has an edge along (1, 1) ("/"), -1 if along (1, -1)."""
     x = mesh.geometry.x[:, :2] / step
-    dm = mesh.geometry.dofmap
-    n_cells = mesh.topology.index_map(2).size_local
-    cells = np.array([dm.links(c) for c in range(n_cells)]) if n_cells else np.zeros((0, 3), int)
+    cells = compat.cell_vertices(mesh)
     v = x[cells]
     found = np.zeros(len(cells), dtype=int)
     for a, b in ((0, 1), (1, 2), (2, 0)):
