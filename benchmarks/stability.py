@@ -21,9 +21,9 @@ import numpy as np
 from fem_rbc import units
 from fem_rbc.flow.spaces import make_spaces
 from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from fem_rbc.grid import ChannelGrid
 from fem_rbc.membrane import diagnostics as dg
 from fem_rbc.membrane import shapes
-from fem_rbc.mesh import ChannelGrid
 from fem_rbc.stepper import CellState, Guards, IBStepper, UnstableError
 
 SHEAR = 5e-4

@@ -16,47 +16,18 @@ exactly the uniform refinement of T_2h, which P1-iso-P2 needs.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
 from fem_rbc import compat
+from fem_rbc.grid import ChannelGrid
 
 #: facet tags of the channel boundary
 BOTTOM, TOP, LEFT, RIGHT = 1, 2, 3, 4
 
 MESH_CACHE = Path(__file__).resolve().parent.parent / "meshes" / "cache"
-
-
-@dataclass(frozen=True)
-class ChannelGrid:
-    """The velocity lattice of a channel: spacing h, nx intervals in x (periodic), ny in y."""
-
-    length: float
-    height: float
-    points_per_10um: int
-
-    @property
-    def h(self) -> float:
-        return 10.0 / self.points_per_10um
-
-    @property
-    def nx(self) -> int:
-        return int(round(self.length / self.h))
-
-    @property
-    def ny(self) -> int:
-        return int(round(self.height / self.h))
-
-    def check(self) -> None:
-        """Raise ValueError unless L and H are whole, even numbers of lattice steps h."""
-        for name, extent, n in (("length", self.length, self.nx), ("height", self.height, self.ny)):
-            if abs(n * self.h - extent) > 1e-9 * max(extent, 1.0) or n % 2 or n < 4:
-                raise ValueError(
-                    f"channel.{name}={extent} must be an even number (>= 4) of grid steps "
-                    f"h = 10/{self.points_per_10um} um (got {extent / self.h:.4g} steps)")
 
 
 def _msh_path(grid: ChannelGrid, refined: bool) -> Path:

@@ -13,8 +13,8 @@ import numpy as np
 
 from fem_rbc import units
 from fem_rbc.config import CaseConfig, ConfigError
+from fem_rbc.grid import ChannelGrid
 from fem_rbc.membrane import model, shapes
-from fem_rbc.mesh import ChannelGrid
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,11 @@ def build_cells(cfg: CaseConfig) -> Cells | None:
     H, L = cfg.channel.height_um, cfg.channel.length_um
     X, plist = [], []
     for k, c in enumerate(cfg.cells):
-        shape = shapes.reference_shape(c.s_star, c.n_nodes, c.r0_um)
+        # the equilibrium of the cell's own stiffness ratios, or it starts pre-stressed
+        shape = shapes.reference_shape(
+            c.s_star, c.n_nodes, c.r0_um,
+            k_l_over_k_b=shapes.K_L_OVER_K_B * c.k_l_multiple / c.k_b_multiple,
+            k_s_over_k_b=shapes.K_S_OVER_K_B * c.k_s_multiple / c.k_b_multiple)
         Xc = shapes.place(shape, c.center_um, c.angle_deg)
         lo, hi = Xc[:, 1].min(), Xc[:, 1].max()
         if hi - lo > H - 4 * h:

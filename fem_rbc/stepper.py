@@ -186,8 +186,6 @@ class IBStepper:
 
     def implicit_velocity(self, cells: CellState) -> np.ndarray:
         """The mean velocity (X^{n+1} - X^n)/dt of the linearly implicit scheme."""
-        from fem_rbc.ib.mobility import force_jacobian
-
         X = cells.X
         with self._timed("interpolate"):
             W = self._weights(X)
@@ -197,7 +195,7 @@ class IBStepper:
             M = self.greens.mobility(W)
         F = self.force(X, cells.params).ravel()
         with self._timed("membrane"):
-            Kc = force_jacobian(model.membrane_forces, X, cells.params)
+            Kc = model.force_jacobian(X, cells.params)
         with self._timed("implicit_solve"):
             k = Kc.shape[1]
             MK = np.empty_like(M)

@@ -10,9 +10,9 @@ import pytest
 from fem_rbc import units
 from fem_rbc.flow.stokes import StokesParams, StokesSolver
 from fem_rbc.ib import lattice as ibl
-from fem_rbc.ib.mobility import force_jacobian
 from fem_rbc.membrane import diagnostics as dg
 from fem_rbc.membrane import model, shapes
+from fem_rbc.membrane.model import force_jacobian
 from fem_rbc.stepper import CellState, Guards, IBStepper, UnstableError
 from tests.conftest import cached_spaces
 
@@ -80,7 +80,7 @@ def test_greens_mobility_equals_fe_solve(shear_stokes):
 
 def test_force_jacobian_matches_finite_difference():
     c = _cell(0.481)
-    Kc = force_jacobian(model.membrane_forces, c.X, c.params)
+    Kc = force_jacobian(c.X, c.params)
     d = np.random.default_rng(2).normal(size=c.X.shape) * 1e-6
     dF = (model.membrane_forces(c.X + d, c.params) - model.membrane_forces(c.X - d, c.params)) / 2
     lin = Kc[0] @ d.ravel()

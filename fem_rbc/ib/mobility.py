@@ -65,17 +65,3 @@ class GreensTable:
                 G = self.T[par, cb, ca, di, jb, ja]  # response at a (comp ca) to load at b (cb)
                 out[:, ca, :, cb] = Ws.T @ G @ Ws
         return out.reshape(2 * m, 2 * m)
-
-
-def force_jacobian(forces, X: np.ndarray, params, eps: float = 1e-6) -> np.ndarray:
-    """dF/dX of the membrane forces, block-diagonal per cell, by central differences of the
-    analytic forces (eq. 2.12): returns (n_cells, 2N, 2N) in interleaved order."""
-    n_cells, n, _ = X.shape
-    k = 2 * n
-    E = np.eye(k).reshape(k, n, 2) * eps
-    stack = np.concatenate([X[:, None] + E[None], X[:, None] - E[None]], axis=1)  # (C, 2k, N, 2)
-    rep = params.__class__(*(np.repeat(np.broadcast_to(np.asarray(getattr(params, f), float),
-                                                       (n_cells,)), 2 * k)
-                             for f in ("k_l", "k_b", "k_s", "l0", "s_e")))
-    Fs = forces(stack.reshape(-1, n, 2), rep).reshape(n_cells, 2, k, k)
-    return ((Fs[:, 0] - Fs[:, 1]) / (2 * eps)).transpose(0, 2, 1)

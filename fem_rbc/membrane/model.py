@@ -59,6 +59,8 @@ __all__ = [
     "membrane_energy",
     "membrane_forces",
     "stretch_strain",
+    "central_differences",
+    "force_jacobian",
 ]
 
 Scalar = Union[float, NDArray[np.float64]]
@@ -296,3 +298,39 @@ def stretch_strain(X: ArrayLike, l0: Scalar) -> NDArray[np.float64] | float:
     l0a = np.asarray(l0, dtype=np.float64)
     l0a = l0a.reshape(-1, 1) if l0a.ndim == 1 else l0a
     return _ret(np.max(np.abs(np.abs(e_ext[:, 2:-1]) - l0a) / l0a, axis=1), single)
+
+
+# ----------------------------------------------------------------------------------------------
+# derivatives by central differences (the one finite-difference helper of the package)
+
+_FIELDS = ("k_l", "k_b", "k_s", "l0", "s_e")
+
+
+def central_differences(fn, X: ArrayLike, p: SpringParams, eps: float = 1e-6) -> NDArray:
+    """``d fn(X, p) / dX_j`` for every coordinate ``j`` of each cell, in one vectorised call.
+
+    ``fn`` maps positions ``(n, N, 2)`` and per-row parameters to per-row values (the energies of
+    eqs. 2.9-2.11 or the forces of eq. 2.12).  Returns ``(n_cells, 2N, *value_shape)``: row ``j``
+    is the derivative with respect to coordinate ``j`` (interleaved order ``2 i + c``); for one
+    ``(N, 2)`` cell the leading axis is dropped.  Central differences: error ``O(eps^2)``.
+    """
+    Xs, single = _as_stack(X)
+    n_cells, n, _ = Xs.shape
+    k = 2 * n
+    E = np.eye(k).reshape(k, n, 2) * eps
+    stack = np.concatenate([Xs[:, None] + E[None], Xs[:, None] - E[None]], axis=1)
+    rep = SpringParams(**{f: np.repeat(np.broadcast_to(np.asarray(getattr(p, f), float),
+                                                       (n_cells,)), 2 * k) for f in _FIELDS})
+    vals = np.asarray(fn(stack.reshape(-1, n, 2), rep))
+    vals = vals.reshape(n_cells, 2, k, *vals.shape[1:])
+    d = (vals[:, 0] - vals[:, 1]) / (2 * eps)
+    return d[0] if single else d
+
+
+def force_jacobian(X: ArrayLike, p: SpringParams, eps: float = 1e-6) -> NDArray[np.float64]:
+    """``K = dF/dX`` of the membrane forces (eq. 2.12), block-diagonal per cell: returns
+    ``(n_cells, 2N, 2N)`` (or ``(2N, 2N)`` for one cell) in interleaved order, ``K[a, b] =
+    dF_a/dX_b``.  ``-K`` is the Hessian of ``E_l + E_b + Gamma_s``."""
+    d = central_differences(membrane_forces, X, p, eps)  # [.., b, i, c] = dF_(i,c)/dX_b
+    d = d.reshape(*d.shape[:-2], -1)
+    return np.swapaxes(d, -1, -2)

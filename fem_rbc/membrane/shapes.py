@@ -67,7 +67,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from .model import SpringParams, membrane_energy, membrane_forces, params_for_ring, signed_area
+from .model import (
+    SpringParams,
+    force_jacobian,
+    membrane_energy,
+    membrane_forces,
+    params_for_ring,
+    signed_area,
+)
 
 __all__ = [
     "SHAPES_VERSION",
@@ -109,11 +116,8 @@ def shape_cache_dir() -> Path:
 
 
 def _fd_hessian(X: NDArray[np.float64], p: SpringParams, h: float = 1e-6) -> NDArray[np.float64]:
-    """Hessian of ``E_l + E_b + Gamma_s`` by central differences of the analytic force (2.12)."""
-    m = X.size
-    E = (np.eye(m) * h).reshape(m, *X.shape)
-    F = membrane_forces(np.concatenate([X + E, X - E]), p)
-    H = -(F[:m] - F[m:]).reshape(m, m) / (2.0 * h)
+    """Hessian of ``E_l + E_b + Gamma_s``: minus the force Jacobian (eq. 2.12), symmetrised."""
+    H = -force_jacobian(X, p, h)
     return 0.5 * (H + H.T)
 
 

@@ -9,6 +9,7 @@ from fem_rbc.membrane.model import (
     SpringParams,
     area_penalty,
     bending_energy,
+    central_differences,
     edge_lengths,
     membrane_energy,
     membrane_forces,
@@ -49,11 +50,7 @@ def test_shapes() -> dict[str, np.ndarray]:
 
 def _fd_gradient(energy, X: np.ndarray, p: SpringParams, h: float) -> np.ndarray:
     """Central finite-difference gradient of a per-cell energy, all 2N perturbations at once."""
-    m = X.size
-    E = (np.eye(m) * h).reshape(m, *X.shape)
-    ep = np.asarray(energy(X + E, p))
-    em = np.asarray(energy(X - E, p))
-    return ((ep - em) / (2 * h)).reshape(X.shape)
+    return central_differences(energy, X, p, h).reshape(X.shape)
 
 
 TERMS = {
