@@ -135,6 +135,10 @@ class IBConfig:
 @dataclass(frozen=True)
 class OutputConfig:
     fields: bool = _f(True, "write fluid.xdmf (velocity, pressure as P1 time series)")
+
+
+@dataclass(frozen=True)
+class GuardsConfig:
     max_strain: float = _f(0.5, "stop (exit 3) if a spring strain |l-l0|/l0 exceeds this",
                            0, 100, True)
     max_area_change: float = _f(0.05, "stop (exit 3) if a cell area changes by this fraction",
@@ -150,7 +154,8 @@ class CaseConfig:
     time: TimeConfig = _f(None, "time stepping", factory=TimeConfig)
     cells: tuple[CellConfig, ...] = _f(None, "the cells (may be empty)", factory=tuple)
     ib: IBConfig = _f(None, "immersed-boundary coupling", factory=IBConfig)
-    output: OutputConfig = _f(None, "outputs and guards", factory=OutputConfig)
+    output: OutputConfig = _f(None, "outputs", factory=OutputConfig)
+    guards: GuardsConfig = _f(None, "bounds that stop a run (exit 3)", factory=GuardsConfig)
 
 
 # --- generic validation ---------------------------------------------------------------------
@@ -163,48 +168,74 @@ def _range_text(meta: dict) -> str:
     return f"a number in {left}{lo}, {hi}]"
 
 
+def _convert_tuple(value: Any, typ: Any, key: str, meta: dict) -> tuple:
+    args = get_args(typ)
+    if len(args) == 2 and args[1] is Ellipsis:
+        if not isinstance(value, list):
+            raise ConfigError(f"{key}: expected a list, got {type(value).__name__}")
+        return tuple(_convert(v, args[0], f"{key}[{i}]", meta) for i, v in enumerate(value))
+    if not isinstance(value, (list, tuple)) or len(value) != len(args):
+        raise ConfigError(f"{key}: expected a list of {len(args)} numbers, got {value!r}")
+    return tuple(_convert(v, a, f"{key}[{i}]", {"lo": None}) for i, (v, a) in
+                 enumerate(zip(value, args)))
+
+
+def _convert_bool(value: Any, typ: Any, key: str, meta: dict) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{key}: expected true or false, got {value!r}")
+    return value
+
+
+def _convert_str(value: Any, typ: Any, key: str, meta: dict) -> str:
+    if not isinstance(value, str):
+        want = _range_text(meta) if meta.get("choices") else "a string"
+        raise ConfigError(f"{key}: expected {want}, got {value!r}")
+    if meta.get("choices") and value not in meta["choices"]:
+        raise ConfigError(f"{key}: {value!r} is not allowed; expected {_range_text(meta)}")
+    return value
+
+
+def _in_range(value: float, meta: dict) -> bool:
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is None:
+        return True
+    return not (value < lo or (meta.get("lo_open") and value == lo) or
+                (hi is not None and value > hi))
+
+
+def _convert_number(value: Any, typ: Any, key: str, meta: dict) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key}: expected a number, got {value!r}")
+    if isinstance(value, int) and abs(value) > 1e300:  # float(value) would overflow
+        rng = f"; expected {_range_text(meta)}" if meta.get("lo") is not None else ""
+        raise ConfigError(f"{key}: integer of {len(str(abs(value)))} digits is out of range"
+                          f"{rng}")
+    if typ is int and not float(value).is_integer():
+        raise ConfigError(f"{key}: expected an integer, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: must be finite, got {value!r}")
+    if not _in_range(value, meta):
+        raise ConfigError(f"{key}: {value!r} is out of range; expected {_range_text(meta)}")
+    return typ(value)
+
+
+_SCALARS = {bool: _convert_bool, str: _convert_str, int: _convert_number,
+            float: _convert_number}
+
+
 def _convert(value: Any, typ: Any, key: str, meta: dict) -> Any:
     if dataclasses.is_dataclass(typ):
         return _build(typ, value, key)
-    origin = get_origin(typ)
-    if origin is tuple:
-        args = get_args(typ)
-        if len(args) == 2 and args[1] is Ellipsis:
-            if not isinstance(value, list):
-                raise ConfigError(f"{key}: expected a list, got {type(value).__name__}")
-            return tuple(_convert(v, args[0], f"{key}[{i}]", meta) for i, v in enumerate(value))
-        if not isinstance(value, (list, tuple)) or len(value) != len(args):
-            raise ConfigError(f"{key}: expected a list of {len(args)} numbers, got {value!r}")
-        return tuple(_convert(v, a, f"{key}[{i}]", {"lo": None}) for i, (v, a) in
-                     enumerate(zip(value, args)))
-    if typ is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if typ is str:
-        if not isinstance(value, str):
-            want = _range_text(meta) if meta.get("choices") else "a string"
-            raise ConfigError(f"{key}: expected {want}, got {value!r}")
-        if meta.get("choices") and value not in meta["choices"]:
-            raise ConfigError(f"{key}: {value!r} is not allowed; expected {_range_text(meta)}")
-        return value
-    if typ in (int, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
-        if isinstance(value, int) and abs(value) > 1e300:  # float(value) would overflow
-            rng = f"; expected {_range_text(meta)}" if meta.get("lo") is not None else ""
-            raise ConfigError(f"{key}: integer of {len(str(abs(value)))} digits is out of range"
-                              f"{rng}")
-        if typ is int and not float(value).is_integer():
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        if not math.isfinite(value):
-            raise ConfigError(f"{key}: must be finite, got {value!r}")
-        lo, hi = meta.get("lo"), meta.get("hi")
-        if lo is not None and (value < lo or (meta.get("lo_open") and value == lo) or
-                               (hi is not None and value > hi)):
-            raise ConfigError(f"{key}: {value!r} is out of range; expected {_range_text(meta)}")
-        return typ(value)
-    raise TypeError(f"unsupported config type {typ}")  # pragma: no cover
+    if get_origin(typ) is tuple:
+        return _convert_tuple(value, typ, key, meta)
+    if typ not in _SCALARS:  # pragma: no cover
+        raise TypeError(f"unsupported config type {typ}")
+    return _SCALARS[typ](value, typ, key, meta)
+
+
+#: keys that moved to another section: old case files fail with a message saying where
+MOVED = {"output.max_strain": "guards.max_strain",
+         "output.max_area_change": "guards.max_area_change"}
 
 
 def _build(cls, data: Any, prefix: str):
@@ -218,6 +249,8 @@ def _build(cls, data: Any, prefix: str):
     unknown = sorted(set(data) - set(names), key=str)  # YAML keys may be bools or numbers
     if unknown:
         key = f"{prefix}.{unknown[0]}" if prefix else str(unknown[0])
+        if key in MOVED:
+            raise ConfigError(f"{key}: this key moved; write it as {MOVED[key]}")
         raise ConfigError(f"{key}: unknown key; allowed keys here: {', '.join(names)}")
     kwargs = {}
     for name, value in data.items():
@@ -309,6 +342,11 @@ def check_consistency(cfg: CaseConfig) -> None:
         if abs(steps - round(steps)) > 1e-6 or round(steps) % 2 or round(steps) < 8:
             raise ConfigError(f"channel.{name}: {extent} um must be an even number (>= 8) of grid "
                               f"steps h = 10/{ch.points_per_10um} um (it is {steps:.4g} steps)")
+    if cfg.flow.solver == "fieldsplit" and cfg.flow.model != "stokes":
+        # measured: the selfp Schur preconditioner does not converge in 500 iterations at
+        # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
+        raise ConfigError(f"flow.solver: fieldsplit supports flow.model stokes only, got "
+                          f"{cfg.flow.model}; expected flow.solver mumps")
     if cfg.time.end_time_ms < cfg.time.dt_ms:
         raise ConfigError(f"time.end_time_ms: {cfg.time.end_time_ms} is shorter than one step "
                           f"dt_ms = {cfg.time.dt_ms}; expected end_time_ms >= dt_ms")

@@ -1,4 +1,4 @@
-"""The time loop of one case: scene -> stepper -> writers, with progress, checkpoints, guards.
+"""One case, wired: scene -> flow model, bodies, coupling -> Simulation -> output callbacks.
 
 Outputs (folder DIR):
   config.yaml   the resolved case (every default filled in)
@@ -22,18 +22,24 @@ from mpi4py import MPI
 
 from fem_rbc import config as cfgmod
 from fem_rbc import scene
-from fem_rbc.analysis.steady import detect_steady
-from fem_rbc.flow.spaces import make_spaces
-from fem_rbc.flow.stokes import StokesParams, StokesSolver
-from fem_rbc.io.checkpoint import load_checkpoint, save_checkpoint
-from fem_rbc.io.fields import FluidWriter, write_membrane_xdmf
+from fem_rbc.bodies import BodySet
+from fem_rbc.bodies.membrane import SpringMembrane
+from fem_rbc.coupling import COUPLINGS
+from fem_rbc.coupling.transfer import Transfer, half_width
+from fem_rbc.flow.factory import build_flow_model
+from fem_rbc.flow.model import FlowState
+from fem_rbc.guards import Guards, UnstableError
+from fem_rbc.io import outputs as out
+from fem_rbc.io._frames_stub import MembraneSeries
+from fem_rbc.io.checkpoint import load_checkpoint
+from fem_rbc.io.fields import FluidWriter
 from fem_rbc.io.progress import Progress
 from fem_rbc.io.run_folder import CsvSeries, RunFolder
 from fem_rbc.membrane import diagnostics as dg
-from fem_rbc.stepper import CellState, FlowState, Guards, IBStepper, UnstableError
+from fem_rbc.simulation import SimState, Simulation
+from fem_rbc.timing import Timer
 
-CELL_COLUMNS = ["step", "t", "strain", "cell", "xc", "yc", "theta_deg", "area", "perimeter",
-                "taylor_D", "max_strain", "phase_deg"]
+CELL_COLUMNS = out.CELL_COLUMNS
 
 
 @dataclass
@@ -43,201 +49,211 @@ class RunResult:
     message: str = ""
 
 
-def cell_rows(flow: FlowState, cells: CellState, strain_rate: float) -> list[list]:
-    X = cells.X
-    c = dg.centroid(X)
-    th = dg.inclination_deg(X)
-    a, per = dg.area(X), dg.perimeter(X)
-    D = dg.taylor_deformation(X)
-    ms = dg.max_spring_strain(X, cells.params.l0)
-    ph = dg.tank_treading_phase_deg(X)
-    t_ms = flow.t * 1e-3
-    return [[flow.step, t_ms, flow.t * strain_rate, k, c[k, 0], c[k, 1], th[k], a[k], per[k],
-             D[k], ms[k], ph[k]] for k in range(len(X))]
+@dataclass
+class Built:
+    """The objects of one case, before the time loop."""
+
+    flow: object
+    coupling: object
+    bodies: BodySet | None
+    guards: Guards
+    setup_s: float
 
 
-def run_case(cfg: cfgmod.CaseConfig, out: str | Path, mode: str = "new",
+def build(cfg: cfgmod.CaseConfig, ph: scene.Physics, cells0, comm: MPI.Comm,
+          timer: Timer) -> Built:
+    """Flow model, transfer, coupling (registries by flow.model and ib.scheme), bodies."""
+    t0 = time.perf_counter()
+    grid = scene.grid_of(cfg)
+    flow = build_flow_model(cfg, ph, grid, comm, timer)
+    setup_s = time.perf_counter() - t0
+    bodies = transfer = None
+    scheme = "none"
+    if cells0 is not None:
+        bodies = BodySet((SpringMembrane(cells0.X, cells0.params),))
+        transfer = Transfer(flow, cfg.ib.kernel, timer)
+        scheme = cfg.ib.scheme
+    coupling = COUPLINGS[scheme](flow, transfer, timer)
+    guards = Guards(cfg.guards.max_strain, cfg.guards.max_area_change,
+                    half_width(cfg.ib.kernel) * grid.h)
+    return Built(flow, coupling, bodies, guards, setup_s)
+
+
+def initial_state(b: Built, folder: RunFolder, resume: bool) -> tuple[SimState, dict]:
+    """The state at t = 0, or the checkpoint's (with its angle history)."""
+    if not resume:
+        return SimState(b.coupling.initial_flow(b.bodies), b.bodies), {}
+    ck = load_checkpoint(folder.file("checkpoint.npz"))
+    flow = FlowState(float(ck["t"]), int(ck["step"]), ck["u"], ck["p"])
+    bodies = None
+    if b.bodies is not None:
+        m = b.bodies.bodies[0]
+        bodies = BodySet((SpringMembrane(ck["X"], m.params, ck["area0"]),))
+    return SimState(flow, bodies), {"t": ck["hist_t"], "theta": ck["hist_theta"]}
+
+
+def open_sinks(cfg, ph, b: Built, folder: RunFolder, comm, resume_at: FlowState | None) -> list:
+    """The writers of the output steps (fields, cell table, membrane frames)."""
+    sinks = []
+    if cfg.output.fields:
+        sinks.append(out.FluidSink(FluidWriter(folder.file("fluid.xdmf"), b.flow.spaces, comm,
+                                               append=resume_at is not None)))
+    if b.bodies is not None:
+        step = None if resume_at is None else resume_at.step
+        t = None if resume_at is None else resume_at.t
+        sinks.append(out.CellTableSink(CsvSeries(folder.file("cells.csv"), CELL_COLUMNS, comm,
+                                                 resume_step=step), ph.shear_rate))
+        sinks.append(out.MembraneSink(MembraneSeries(folder.path, comm, resume_t=t)))
+    return sinks
+
+
+def run_case(cfg: cfgmod.CaseConfig, out_dir: str | Path, mode: str = "new",
              comm: MPI.Comm = MPI.COMM_WORLD, stream=None) -> RunResult:
-    """Run `cfg`, writing into `out`.  mode: "new", "overwrite" or "resume"; progress goes to
-    `stream` (default: the current sys.stdout)."""
-    stream = sys.stdout if stream is None else stream
+    """Run `cfg`, writing into `out_dir`.  mode: "new", "overwrite" or "resume"; progress goes
+    to `stream` (default: the current sys.stdout)."""
     wall0 = time.perf_counter()
     ph = scene.physics(cfg)
     groups = scene.dimensionless_groups(cfg, ph)
-    cells0 = scene.build_cells(cfg)  # may raise ConfigError before anything is written
-    folder = RunFolder(out, mode, comm)
+    scene.check_models(cfg)  # ConfigError before anything is written
+    cells0 = scene.build_cells(cfg)
+    folder = RunFolder(out_dir, mode, comm)
     root = comm.rank == 0
-    log = Progress(stream if root else None, total=ph.n_steps)
+    log = Progress((sys.stdout if stream is None else stream) if root else None, ph.n_steps)
     log.line(f"fem_rbc: case {cfg.name!r}  " + "  ".join(
         f"{k}={v:.4g}" for k, v in groups.items() if v is not None))
-
-    t0 = time.perf_counter()
-    spaces = make_spaces(scene.grid_of(cfg), cfg.flow.element, comm)
-    stokes = StokesSolver(spaces, StokesParams(
-        mu=ph.mu, rho=ph.rho, alpha=ph.alpha, dt=ph.dt, u_bottom=ph.u_bottom, u_top=ph.u_top,
-        body_force=(ph.f_x, 0.0), solver=cfg.flow.solver), comm)
-    setup_s = time.perf_counter() - t0
-    h = spaces.grid.h
-    stepper = IBStepper(stokes, ph.dt, cfg.ib.kernel, cfg.ib.scheme,
-                        Guards(cfg.output.max_strain, cfg.output.max_area_change, h))
-    log.line(f"  mesh {spaces.grid.nx}x{spaces.grid.ny} lattice, {cfg.flow.element}, "
-             f"{stokes.n_ur + stokes.n_pr if root else 0} unknowns, set-up {setup_s:.2f} s; "
-             f"{ph.n_steps} steps of dt = {ph.dt:.4g} us")
-
+    timer = Timer()
+    b = build(cfg, ph, cells0, comm, timer)
+    g = b.flow.spaces.grid
+    log.line(f"  mesh {g.nx}x{g.ny} lattice, {cfg.flow.element}, {b.flow.n_unknowns or 0} "
+             f"unknowns, set-up {b.setup_s:.2f} s; {ph.n_steps} steps of dt = {ph.dt:.4g} us")
     resume = mode == "resume" and folder.file("checkpoint.npz").exists()
-    cells = None if cells0 is None else CellState(cells0.X, cells0.params)
-    history_t, history_theta = [], []
+    state, hist = initial_state(b, folder, resume)
     if resume:
-        ck = load_checkpoint(folder.file("checkpoint.npz"))
-        flow = FlowState(float(ck["t"]), int(ck["step"]), ck["u"], ck["p"])
-        if cells is not None:
-            cells = CellState(ck["X"], cells.params, ck["area0"])
-        history_t, history_theta = list(ck["hist_t"]), list(ck["hist_theta"])
-        log.line(f"  resuming from step {flow.step} (t = {flow.t:.6g} us)")
-    else:
-        u0 = None
-        if ph.alpha == 1 and cfg.flow.initial == "steady":
-            u0 = StokesSolver(spaces, StokesParams(
-                mu=ph.mu, u_bottom=ph.u_bottom, u_top=ph.u_top, body_force=(ph.f_x, 0.0)),
-                comm).solve()[0]
-        flow = stepper.initial_flow(cells, u0)
+        log.line(f"  resuming from step {state.flow.step} (t = {state.flow.t:.6g} us)")
     folder.write_config(cfgmod.to_dict(cfg))
-
-    writer = FluidWriter(folder.file("fluid.xdmf"), spaces, comm, append=resume) \
-        if cfg.output.fields else None
-    csv = CsvSeries(folder.file("cells.csv"), CELL_COLUMNS, comm,
-                    resume_step=flow.step if resume else None) if cells is not None else None
-    frames = [f for f in _read_frames(folder) if f[0] <= flow.t * (1 + 1e-12)] if resume else []
-
-    def output(fl: FlowState, ce: CellState | None) -> None:
-        fl = stepper.refresh(fl, ce)
-        if writer is not None:
-            writer.write(fl.u, fl.p, fl.t)
-        if ce is not None:
-            csv.write(cell_rows(fl, ce, ph.shear_rate))
-            frames.append((fl.t, ce.X.copy()))
-
-    def checkpoint(fl: FlowState, ce: CellState | None) -> None:
-        if root and frames:
-            write_membrane_xdmf(folder.file("membranes.xdmf"), frames)
-            np.save(folder.file("frames.npy"), np.array([x for _, x in frames]))
-            np.save(folder.file("frames_t.npy"), np.array([t for t, _ in frames]))
-        if root:
-            save_checkpoint(folder.file("checkpoint.npz"), t=fl.t, step=fl.step, u=fl.u, p=fl.p,
-                            X=None if ce is None else ce.X,
-                            area0=None if ce is None else ce.area0, dt=ph.dt,
-                            hist_t=np.array(history_t), hist_theta=np.array(history_theta))
-
     summary = {"case": cfg.name, "status": "running", "groups": groups,
-               "n_unknowns": stokes.n_ur + stokes.n_pr if root else None,
-               "n_velocity_dofs": spaces.n_u, "n_pressure_dofs": spaces.n_p,
-               "element": cfg.flow.element, "dt_us": ph.dt, "setup_s": setup_s,
-               "mpi_ranks": comm.size}
+               "n_unknowns": b.flow.n_unknowns, "n_velocity_dofs": b.flow.spaces.n_u,
+               "n_pressure_dofs": b.flow.spaces.n_p, "element": cfg.flow.element,
+               "dt_us": ph.dt, "setup_s": b.setup_s, "mpi_ranks": comm.size}
     folder.write_summary(summary)
-    if not resume:
-        output(flow, cells)
-        checkpoint(flow, cells)
-    status, message = "finished", ""
-    steady = None
-    loop0 = time.perf_counter()
-    start_step = flow.step
-    try:
-        while flow.step < ph.n_steps:
-            if cells is None:
-                flow = stepper.step_flow_only(flow)
-            else:
-                flow, cells = stepper.step(flow, cells)
-            n = flow.step
-            if n % cfg.time.output_every == 0 or n == ph.n_steps:
-                t_out = time.perf_counter()
-                output(flow, cells)
-                if cells is not None:
-                    history_t.append(flow.t)
-                    history_theta.append(float(dg.inclination_deg(cells.X[0])))
-                stepper.timings["output"] += time.perf_counter() - t_out
-                info = {}
-                if cells is not None:
-                    c = dg.centroid(cells.X[0])
-                    info = {"theta": history_theta[-1], "xc": c[0], "yc": c[1]}
-                log.update(n, flow.t, info)
-                if (cfg.time.stop_when_steady and cells is not None and ph.shear_rate > 0
-                        and len(history_t) >= 2):
-                    steady = detect_steady(history_t, history_theta, ph.shear_rate,
-                                           cfg.time.steady_window_strain, cfg.time.steady_tol_deg)
-                    if steady.steady:
-                        status = "steady"
-                        break
-            if n % cfg.time.checkpoint_every == 0:
-                checkpoint(flow, cells)
-    except UnstableError as exc:
-        status = "unstable"
-        if cfg.ib.scheme == "implicit":
-            cause = (f"dt = {ph.dt:.3g} us moves the membrane by {ph.dt * ph.shear_rate:.3g} "
-                     "strain per step; reduce time.dt_ms")
-        else:
-            cause = (f"dt = {ph.dt:.3g} us is above the explicit coupling limit (measured "
-                     f"~{stable_dt_estimate(cfg):.3g} us for this membrane and grid, "
-                     "benchmarks/results/stability.jsonl); reduce time.dt_ms or use "
-                     "ib.scheme: implicit")
-        message = (f"unstable at {exc}. Likely cause: {cause}; last good state kept in "
-                   "checkpoint.npz")
-    except BaseException as exc:  # crash or Ctrl-C: say so, keep what was written
-        summary.update(status="crashed", message=f"{type(exc).__name__}: {exc}",
-                       steps=flow.step, t_us=flow.t)
-        folder.write_summary(summary)
-        raise
-    finally:
-        if writer is not None:
-            writer.close()
-        if csv is not None:
-            csv.close()
-    log.done()
-    if status != "unstable":
-        checkpoint(flow, cells)
-    steps_done = flow.step - start_step
-    loop_s = time.perf_counter() - loop0
-    if cells is not None and len(history_t) >= 2 and steady is None and ph.shear_rate > 0:
-        steady = detect_steady(history_t, history_theta, ph.shear_rate,
-                               cfg.time.steady_window_strain, cfg.time.steady_tol_deg)
-    flow = stepper.refresh(flow, cells)
-    summary.update(flow_summary(cfg, ph, spaces, flow))
-    if root:  # the final velocity on the lattice, for re-plotting without dolfinx
-        lat = stokes.lattice_velocity(flow.u).reshape(spaces.grid.ny + 1, spaces.grid.nx, 2)
-        np.savez(folder.file("fluid_lattice.npz"), u=lat, h=h, t=flow.t)
-    summary.update({
-        "status": status, "message": message, "steps": flow.step, "t_us": flow.t,
-        "strain": flow.t * ph.shear_rate, "wall_time_s": time.perf_counter() - wall0,
-        "time_per_step_s": loop_s / max(steps_done, 1),
-        "time_per_step_parts_s": {k: v / max(steps_done, 1) for k, v in stepper.timings.items()},
-        "stokes_setup_s": stokes.timings,
-        "steady": bool(steady.steady) if steady is not None else False,
-        "steady_angle_deg": steady.angle_deg if steady is not None and steady.steady else None,
-        "final_angle_deg": history_theta[-1] if history_theta else None,
-    })
-    if cells is not None:
-        summary["area_drift"] = float(np.max(np.abs(dg.area(cells.X) / cells.area0 - 1)))
+    sim = Simulation(b.coupling, state, ph.n_steps, b.guards, g.height)
+    loop = Loop(cfg, ph, b, sim, folder, comm, log, timer, hist,
+                open_sinks(cfg, ph, b, folder, comm, state.flow if resume else None))
+    status, message = loop.run(summary, fresh=not resume)
+    summary.update(loop.results(status, message, wall0))
     folder.write_summary(summary)
     return RunResult(status, summary, message)
 
 
+class Loop:
+    """The callbacks of one run and the run's end: final checkpoint, summary figures."""
+
+    def __init__(self, cfg, ph, b: Built, sim: Simulation, folder: RunFolder, comm, log,
+                 timer: Timer, hist: dict, sinks: list):
+        self.cfg, self.ph, self.b, self.sim, self.folder = cfg, ph, b, sim, folder
+        self.comm, self.log, self.timer, self.sinks = comm, log, timer, sinks
+        t = cfg.time
+        keep = 2 * t.steady_window_strain / ph.shear_rate if ph.shear_rate > 0 else 0.0
+        self.history = out.AngleHistory(keep, hist.get("t", ()), hist.get("theta", ()))
+        self.output = out.Output(sim, sinks, t.output_every, self.history, log, timer)
+        self.steady = out.SteadyStop(self.history, ph.shear_rate, t.steady_window_strain,
+                                     t.steady_tol_deg, timer)
+        self.checkpoint = out.Checkpointer(folder.file("checkpoint.npz"), t.checkpoint_every,
+                                           sinks, self.history, ph.dt, comm.rank == 0)
+        self.start_step = sim.state.flow.step
+
+    def callbacks(self) -> list:
+        stop = self.cfg.time.stop_when_steady and self.b.bodies is not None
+        return [self.output, *([self.steady] if stop else []), self.checkpoint]
+
+    def run(self, summary: dict, fresh: bool) -> tuple[str, str]:
+        """Step to the end; (status, message).  A crash or Ctrl-C is recorded and re-raised."""
+        if fresh:
+            self.output.write(self.sim.state)
+            self.checkpoint.save(self.sim.state)
+        self.loop0 = time.perf_counter()
+        status, message = "finished", ""
+        try:
+            status = self.sim.run(self.callbacks())
+        except UnstableError as exc:
+            status = "unstable"
+            message = (f"unstable at {exc}. Likely cause: {self.advice()}; last good state kept "
+                       "in checkpoint.npz")
+        except BaseException as exc:  # crash or Ctrl-C: say so, keep what was written
+            s = self.sim.state.flow
+            summary.update(status="crashed", message=f"{type(exc).__name__}: {exc}",
+                           steps=s.step, t_us=s.t)
+            self.folder.write_summary(summary)
+            raise
+        finally:
+            self.close()
+        return status, message
+
+    def close(self) -> None:
+        for sink in self.sinks:
+            sink.close()
+        self.log.done()
+
+    def advice(self) -> str:
+        ph = self.ph
+        if self.cfg.ib.scheme == "implicit":
+            return (f"dt = {ph.dt:.3g} us moves the membrane by {ph.dt * ph.shear_rate:.3g} "
+                    "strain per step; reduce time.dt_ms")
+        return (f"dt = {ph.dt:.3g} us is above the explicit coupling limit (measured "
+                f"~{stable_dt_estimate(self.cfg):.3g} us for this membrane and grid, "
+                "benchmarks/results/stability.jsonl); reduce time.dt_ms or use "
+                "ib.scheme: implicit")
+
+    def results(self, status: str, message: str, wall0: float) -> dict:
+        """The summary figures of the finished (or stopped) run."""
+        s = self.sim.state
+        if status != "unstable":
+            self.checkpoint.save(s)
+        steps_done = max(s.flow.step - self.start_step, 1)
+        loop_s = time.perf_counter() - self.loop0
+        steady = self.steady.result()
+        fields = self.sim.fields(s)
+        self.save_lattice(fields.flow)
+        res = flow_summary(self.cfg, self.ph, self.b.flow.spaces, fields.flow)
+        theta = self.history.theta
+        res.update({
+            "status": status, "message": message, "steps": s.flow.step, "t_us": s.flow.t,
+            "strain": s.flow.t * self.ph.shear_rate, "wall_time_s": time.perf_counter() - wall0,
+            "time_per_step_s": loop_s / steps_done,
+            "time_per_step_parts_s": self.timer.per_step(steps_done),
+            "stokes_setup_s": self.b.flow.solver.timings,
+            "steady": bool(steady.steady) if steady is not None else False,
+            "steady_angle_deg": steady.angle_deg if steady is not None and steady.steady
+            else None,
+            "final_angle_deg": theta[-1] if theta else None,
+        })
+        if s.bodies is not None:
+            m = s.bodies.bodies[0]
+            res["area_drift"] = float(np.max(np.abs(dg.area(m.X) / m.area0 - 1)))
+        return res
+
+    def save_lattice(self, flow: FlowState) -> None:
+        """The final velocity on the lattice, for re-plotting without dolfinx."""
+        if self.comm.rank == 0:
+            g = self.b.flow.spaces.grid
+            lat = self.b.flow.lattice_velocity(flow.u).reshape(g.ny + 1, g.nx, 2)
+            np.savez(self.folder.file("fluid_lattice.npz"), u=lat, h=g.h, t=flow.t)
+
+
 def flow_summary(cfg, ph: scene.Physics, spaces, flow: FlowState) -> dict:
     """u_max and flow rate of the final field against the analytic cell-free drive."""
+    from scipy.integrate import simpson
+
     ux = flow.u[0::2]
     H, L = cfg.channel.height_um, cfg.channel.length_um
     y = spaces.u_nodes[:, 1]
     # flow rate through x = 0: Simpson's rule over the lattice column (uniform, ny even; exact
     # for the Taylor-Hood P2 profile in y)
-    from scipy.integrate import simpson
-
     col = np.isclose(spaces.u_nodes[:, 0], 0.0)
     order = np.argsort(y[col])
     q = float(simpson(ux[col][order], x=y[col][order]))
-    if cfg.flow.drive == "poiseuille":
-        u_exact, q_exact = ph.u_ref, 2.0 / 3.0 * ph.u_ref * H
-    elif cfg.flow.drive == "shear":
-        u_exact, q_exact = ph.u_ref, 0.0
-    else:
-        u_exact, q_exact = 0.0, 0.0
+    exact = {"poiseuille": (ph.u_ref, 2.0 / 3.0 * ph.u_ref * H), "shear": (ph.u_ref, 0.0)}
+    u_exact, q_exact = exact.get(cfg.flow.drive, (0.0, 0.0))
     return {"u_max": float(np.abs(ux).max()), "u_max_exact": u_exact, "flow_rate": q,
             "flow_rate_exact": q_exact, "units": "um, us, pg (velocity um/us = m/s)",
             "u_max_cm_s": float(np.abs(ux).max()) * 100, "channel_um": [L, H]}
@@ -255,10 +271,3 @@ def stable_dt_estimate(cfg) -> float:
     k_l = max((c.k_l_multiple for c in cfg.cells), default=1.0)
     kernel = {"roma3": 0.53}.get(cfg.ib.kernel, 1.0)
     return 0.0387 * (h / 0.25) ** 0.79 * (mu / 1.2) / k_l * kernel
-
-
-def _read_frames(folder: RunFolder) -> list:
-    f, ft = folder.file("frames.npy"), folder.file("frames_t.npy")
-    if not (f.exists() and ft.exists()):
-        return []
-    return list(zip(np.load(ft).tolist(), np.load(f)))

@@ -1,7 +1,9 @@
-"""From a validated case to everything a run needs: physics in code units, groups, cells.
+"""From a validated case to everything a run needs: physics in code units, groups, cells,
+and the check that the chosen coupling can run on the chosen flow model.
 
-Data flows one way: CaseConfig -> Physics (code units) -> mesh/spaces -> Stokes operator ->
-cells (reference shapes placed in the channel) -> stepper.  Nothing here writes files.
+Data flows one way: CaseConfig -> Physics (code units) -> grid -> flow model -> bodies (reference
+shapes placed in the channel) -> coupling -> simulation.  Pure Python (no dolfinx); nothing here
+writes files.
 """
 
 from __future__ import annotations
@@ -50,6 +52,14 @@ def physics(cfg: CaseConfig) -> Physics:
         u_bottom, u_top = -u_ref, u_ref
     alpha = 0 if cfg.flow.model == "stokes" else 1
     return Physics(rho, mu, dt, n_steps, alpha, f_x, u_bottom, u_top, shear, u_ref)
+
+
+def check_models(cfg: CaseConfig) -> None:
+    """ConfigError if ib.scheme cannot run on flow.model (a coupling's requirements)."""
+    from fem_rbc.coupling import check_compatible
+
+    if cfg.cells:
+        check_compatible(cfg.ib.scheme, cfg.flow.model)
 
 
 def grid_of(cfg: CaseConfig) -> ChannelGrid:

@@ -67,7 +67,7 @@ def no_mesh(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("a mesh was built for a bad case")
 
-    monkeypatch.setattr(fem_rbc.run, "make_spaces", boom)
+    monkeypatch.setattr(fem_rbc.run, "build_flow_model", boom)
 
 
 @pytest.fixture

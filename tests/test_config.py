@@ -147,7 +147,7 @@ def _raw(name="demo_shear.yaml") -> dict:
     ("time.stop_when_steady=false", ("time", "stop_when_steady"), False),
     ("name=renamed", ("name",), "renamed"),
     (" channel.points_per_10um =80", ("channel", "points_per_10um"), 80),
-    ("output.max_strain=0.25", ("output", "max_strain"), 0.25),  # a section not in the file
+    ("guards.max_strain=0.25", ("guards", "max_strain"), 0.25),  # a section not in the file
     ("cells=[]", ("cells",), []),
     ("time.end_time_ms=a=b", ("time", "end_time_ms"), "a=b"),  # split at the first '=' only
 ])

@@ -28,7 +28,9 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_rbc.flow.constraints import Reduction, build_reduction
+from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, trial_test
+from fem_rbc.timing import Timer
 
 SOLVERS = ("mumps", "fieldsplit")
 
@@ -210,3 +212,54 @@ class StokesSolver:
         out = np.zeros(self.spaces.n_u)
         out[self.red.lattice_dof.ravel()] = b_node.ravel()
         return out
+
+
+class StokesModel:
+    """Stationary (alpha = 0) or non-stationary (alpha = 1) Stokes as a FlowModel
+    (fem_rbc.flow.model): one back-substitution of scheme 2.40 per step.
+
+    ``u0``: the initial velocity of a non-stationary run (default: rest)."""
+
+    def __init__(self, solver: StokesSolver, timer: Timer, u0: np.ndarray | None = None,
+                 dt: float | None = None):
+        """``dt`` may differ from the operator's only for stationary Stokes (no mass term)."""
+        if dt is not None and solver.params.alpha != 0 and dt != solver.params.dt:
+            raise ValueError(f"dt = {dt} differs from the factorised operator's "
+                             f"{solver.params.dt}")
+        self.solver, self.timer, self.u0 = solver, timer, u0
+        self.spaces = solver.spaces
+        self.dt = solver.params.dt if dt is None else dt
+        self.traits = FlowTraits(stationary=solver.params.alpha == 0, linear=True)
+
+    @property
+    def n_unknowns(self) -> int | None:
+        """Reduced unknowns (rank 0; None elsewhere)."""
+        return self.solver.n_ur + self.solver.n_pr if self.solver.comm.rank == 0 else None
+
+    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        return self.solver.solve(load, u_prev)
+
+    def initial_state(self, forcing: Forcing | None) -> FlowState:
+        """u^0: the flow of the initial forcing (stationary), or ``u0``/rest."""
+        if self.traits.stationary:
+            load = None if forcing is None else forcing.load(None)
+            with self.timer("solve"):
+                u, p = self.solve(load, None)
+        else:
+            u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
+            p = np.zeros(self.spaces.n_p)
+        return FlowState(0.0, 0, u, p)
+
+    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
+        """Scheme 2.40 with f = f_p + f_B, f_B the forcing's load at the end of the step."""
+        load = None if forcing is None else forcing.load(state)
+        with self.timer("solve"):
+            u, p = self.solve(load, state.u)
+        return FlowState(state.t + self.dt, state.step + 1, u, p)
+
+    def lattice_velocity(self, u: np.ndarray) -> np.ndarray:
+        return self.solver.lattice_velocity(u)
+
+    def lattice_load(self, b_node: np.ndarray) -> np.ndarray:
+        return self.solver.lattice_load(b_node)

@@ -10,7 +10,7 @@ mesh of both elements) and periodic in x, so one table of responses to unit load
 two adjacent lattice columns (parities 0 and 1) gives A^-1 between any two lattice nodes:
 4 (ny - 1) back-substitutions, once per operator.  M(X) is then assembled from the table for the
 O(M) lattice nodes in the kernels' support, without any FE solve.  This is what makes the
-linearly implicit coupling (fem_rbc.stepper, scheme "implicit") cheap.
+linearly implicit coupling (fem_rbc.coupling.implicit, scheme "implicit") cheap.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from fem_rbc.flow.stokes import StokesSolver
+from fem_rbc.flow.model import FlowModel
 
 
 class GreensTable:
@@ -26,23 +26,24 @@ class GreensTable:
     (i_src + di, j_tgt) for a unit load on component c_src at node (i_src, j_src), i_src = par
     (mod 2)."""
 
-    def __init__(self, stokes: StokesSolver):
-        if stokes.params.alpha != 0:
-            raise ValueError("the Green's table needs stationary Stokes (flow.model = stokes)")
-        g = stokes.spaces.grid
+    def __init__(self, flow: FlowModel):
+        if not (flow.traits.stationary and flow.traits.linear):
+            raise ValueError("the Green's table needs a stationary linear flow "
+                             "(flow.model: stokes)")
+        g = flow.spaces.grid
         nx, ny = g.nx, g.ny
         self.nx, self.ny = nx, ny
         self.T = np.zeros((2, 2, 2, nx, ny + 1, ny + 1))
         #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
-        self.u_bg = stokes.solve(None)[0]
-        u_bg = stokes.lattice_velocity(self.u_bg)
+        self.u_bg = flow.solve(None)[0]
+        u_bg = flow.lattice_velocity(self.u_bg)
         load = np.zeros((nx * (ny + 1), 2))
         for par in (0, 1):
             for cs in (0, 1):
                 for js in range(1, ny):
                     load[:] = 0.0
                     load[js * nx + par, cs] = 1.0
-                    u = stokes.lattice_velocity(stokes.solve(stokes.lattice_load(load))[0])
+                    u = flow.lattice_velocity(flow.solve(flow.lattice_load(load))[0])
                     resp = (u - u_bg).reshape(ny + 1, nx, 2)  # [j_tgt, i_tgt, c_tgt]
                     resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
                     self.T[par, cs, :, :, js, :] = resp.transpose(2, 1, 0)

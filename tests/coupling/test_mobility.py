@@ -8,19 +8,20 @@ import numpy as np
 import pytest
 
 from fem_rbc.flow.stokes import StokesParams, StokesSolver
-from fem_rbc.stepper import IBStepper
 from tests.conftest import cached_spaces
+from tests.coupling import helpers
 
 
 @pytest.fixture(scope="module", params=["taylor_hood", "p1_iso_p2"])
 def stepper(request):
     sp_ = cached_spaces(10.0, 5.0, 32, request.param)
-    return IBStepper(StokesSolver(sp_, StokesParams(mu=1.2)), dt=0.01)
+    return helpers.coupling(StokesSolver(sp_, StokesParams(mu=1.2)), dt=0.01).transfer
 
 
-def _velocity(st: IBStepper, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-    u, _ = st.solve(st.spread(X, F), None)
-    return st.interpolate(X, u)
+def _velocity(st, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """J A^-1 S F for markers X (1, M, 2)."""
+    u, _ = st.flow.solve(st.spread(X.reshape(-1, 2), F.reshape(-1, 2)), None)
+    return st.interpolate(X.reshape(-1, 2), u).reshape(X.shape)
 
 
 def test_mobility_symmetric_and_positive(stepper):
@@ -56,5 +57,5 @@ def test_total_force_reaches_fluid(stepper):
     """sum of the FE load = sum of the point forces (away from walls)."""
     X = np.array([[[2.3, 2.4], [7.9, 2.6], [0.05, 2.5]]])
     F = np.array([[[1.0, 0.5], [-0.2, 0.3], [0.7, -1.1]]])
-    b = stepper.spread(X, F)
+    b = stepper.spread(X.reshape(-1, 2), F.reshape(-1, 2))
     assert np.allclose([b[0::2].sum(), b[1::2].sum()], F.sum(axis=(0, 1)), rtol=0, atol=1e-13)

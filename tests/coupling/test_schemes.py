@@ -8,13 +8,17 @@ import numpy as np
 import pytest
 
 from fem_rbc import units
+from fem_rbc.bodies import BodySet
+from fem_rbc.bodies.membrane import SpringMembrane
 from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from fem_rbc.guards import Guards, UnstableError
 from fem_rbc.ib import lattice as ibl
 from fem_rbc.membrane import diagnostics as dg
 from fem_rbc.membrane import model, shapes
 from fem_rbc.membrane.model import force_jacobian
-from fem_rbc.stepper import CellState, Guards, IBStepper, UnstableError
+from fem_rbc.simulation import SimState
 from tests.conftest import cached_spaces
+from tests.coupling import helpers
 
 K = units.dissertation_membrane_constants()
 SHEAR = 5e-4  # 500/s in 1/us
@@ -24,7 +28,7 @@ H = 10.0
 def _cell(s_star=0.7, centre=(10.0, 5.0), angle=30.0):
     X = shapes.place(shapes.reference_shape(s_star), centre, angle)[None]
     p = shapes.reference_params(s_star, k_b=K.k_b, k_l=K.k_l, k_s=K.k_s)
-    return CellState(X, p)
+    return helpers.bodies((X, p))
 
 
 @pytest.fixture(scope="module")
@@ -34,21 +38,19 @@ def shear_stokes():
     return StokesSolver(sp_, StokesParams(mu=1.2, u_bottom=-Uw, u_top=Uw))
 
 
-def _run(stokes, scheme, dt, n, cells=None):
-    st = IBStepper(stokes, dt, scheme=scheme, guards=Guards(wall_gap=0.3))
-    cells = cells or _cell()
-    flow = st.initial_flow(cells)
-    for _ in range(n):
-        flow, cells = st.step(flow, cells)
-    return flow, cells
+def _run(stokes, scheme, dt, n, cells=None, kernel="peskin4"):
+    cp = helpers.coupling(stokes, dt, scheme, kernel)
+    s = helpers.run(cp, cells or _cell(), n, Guards(wall_gap=0.3))
+    return s.flow, s.bodies.bodies[0]
 
 
 @pytest.mark.parametrize("what", ["nan", "strain", "area", "wall"])
 def test_guards_trigger(shear_stokes, what):
-    st = IBStepper(shear_stokes, 0.01, guards=Guards(0.5, 0.05, 0.3))
     cells = _cell()
-    flow = st.initial_flow(cells)
-    X = cells.X.copy()
+    sim = helpers.simulation(helpers.coupling(shear_stokes, 0.01), cells, 1,
+                             Guards(0.5, 0.05, 0.3))
+    m = cells.bodies[0]
+    X = m.X.copy()
     if what == "nan":
         X[0, 3, 0] = np.nan
     elif what == "strain":
@@ -59,17 +61,17 @@ def test_guards_trigger(shear_stokes, what):
     else:
         X[0, :, 1] -= X[0, :, 1].min() - 0.1  # touch the bottom wall
     with pytest.raises(UnstableError) as exc:
-        st.check(flow, CellState(X, cells.params, cells.area0))
+        sim.check(SimState(sim.state.flow, BodySet((SpringMembrane(X, m.params, m.area0),))))
     expected = {"nan": "NaN", "strain": "strain", "area": "area", "wall": "wall"}[what]
     assert expected in exc.value.cause
 
 
 def test_greens_mobility_equals_fe_solve(shear_stokes):
-    st = IBStepper(shear_stokes, 0.01, scheme="implicit")
+    st = helpers.coupling(shear_stokes, 0.01, "implicit")
     rng = np.random.default_rng(0)
     X = np.c_[rng.uniform(-1, 21, 40), rng.uniform(0.5, 9.5, 40)]
     F = rng.normal(size=X.shape)
-    W = ibl.weights(st.lattice, X)
+    W = ibl.weights(st.transfer.lattice, X)
     M = st.greens.mobility(W)
     u, _ = shear_stokes.solve(shear_stokes.lattice_load(ibl.spread_load(W, F)))
     U = ibl.interpolate(W, shear_stokes.lattice_velocity(u - st.greens.u_bg))
@@ -79,7 +81,7 @@ def test_greens_mobility_equals_fe_solve(shear_stokes):
 
 
 def test_force_jacobian_matches_finite_difference():
-    c = _cell(0.481)
+    c = _cell(0.481).bodies[0]
     Kc = force_jacobian(c.X, c.params)
     d = np.random.default_rng(2).normal(size=c.X.shape) * 1e-6
     dF = (model.membrane_forces(c.X + d, c.params) - model.membrane_forces(c.X - d, c.params)) / 2
@@ -100,15 +102,17 @@ def test_implicit_agrees_with_explicit_and_is_stable_beyond(shear_stokes):
 
 
 def test_fe_kernel_runs_and_tracks_peskin(shear_stokes):
-    """The FE-basis transfer is a consistent alternative: same tank-treading start within a
-    fraction of a degree (both resolve the cell with R0/h ~ 9)."""
-    st = IBStepper(shear_stokes, 2.0, kernel="fe", scheme="implicit")
-    c = _cell()
-    flow = st.initial_flow(c)
-    for _ in range(10):
-        flow, c = st.step(flow, c)
+    """The FE-basis transfer is a consistent alternative: over 20 us the cell turns by the same
+    angle as with Peskin's kernel (measured -0.0772 vs -0.0743 deg; both resolve the cell with
+    R0/h ~ 9, so the two O(h^2) transfers differ by a few per cent).  A transfer that did not
+    move the cell would miss by 100 %."""
+    theta0 = dg.inclination_deg(_cell().bodies[0].X[0])
+    _, c = _run(shear_stokes, "implicit", 2.0, 10, kernel="fe")
     _, cp = _run(shear_stokes, "implicit", 2.0, 10)
-    assert abs(dg.inclination_deg(c.X[0]) - dg.inclination_deg(cp.X[0])) < 0.5
+    d_fe = dg.inclination_deg(c.X[0]) - theta0
+    d_peskin = dg.inclination_deg(cp.X[0]) - theta0
+    assert d_peskin < -0.05  # tank-treading towards the Keller-Skalak angle (< 30 deg)
+    assert abs(d_fe - d_peskin) < 0.2 * abs(d_peskin), (d_fe, d_peskin)
 
 
 def test_time_order_euler_first_midpoint_second():

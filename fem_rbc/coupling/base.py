@@ -1,0 +1,37 @@
+"""What every coupling shares: its requirements on the flow model and the body forcing."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from fem_rbc.bodies import BodySet
+from fem_rbc.coupling.transfer import Transfer
+from fem_rbc.flow.model import FlowState, FlowTraits
+from fem_rbc.timing import Timer
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """The flow traits (fem_rbc.flow.model.FlowTraits) a coupling cannot do without."""
+
+    stationary: bool = False
+    linear: bool = False
+    constant_viscosity: bool = False
+
+    def unmet(self, traits: FlowTraits) -> list[str]:
+        return [f.name.replace("_", " ") for f in fields(self)
+                if getattr(self, f.name) and not getattr(traits, f.name)]
+
+
+class BodyForcing:
+    """The load of the bodies at their current markers: F (eq. 2.12) spread by S (eq. 2.21)."""
+
+    def __init__(self, transfer: Transfer, bodies: BodySet, timer: Timer):
+        self.transfer, self.bodies, self.timer = transfer, bodies, timer
+
+    def load(self, state: FlowState | None) -> np.ndarray:
+        with self.timer("membrane"):
+            F = self.bodies.forces()
+        return self.transfer.spread(self.bodies.markers, F)

@@ -1,0 +1,67 @@
+"""The FlowModel protocol: what a coupling may ask of a flow solver (pure Python, no dolfinx).
+
+A flow model owns the order of its sub-steps.  Stationary and non-stationary Stokes (scheme 2.40,
+fem_rbc.flow.stokes) solve once per step; a Lie splitting (§2.5.2: projection 2.29, advection
+2.30, diffusion 2.31) would ask the forcing for the IB load between its sub-steps.  A model
+declares its :class:`FlowTraits`, so that a coupling that needs, say, a stationary linear flow
+can refuse it at set-up with a one-line configuration error.
+
+Velocities live on the uniform lattice of the velocity nodes (DESIGN.md §3): ``lattice_velocity``
+maps a full velocity vector to ``(n_nodes, 2)`` lattice values, ``lattice_load`` maps a lattice
+load (the spread IB force, eq. 2.21) back to a full load vector.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FlowTraits:
+    """What a flow model is: a coupling states which of these it requires."""
+
+    stationary: bool  # no fluid state: u depends on the current forcing only (alpha = 0)
+    linear: bool  # u is affine in the forcing (no advection)
+    constant_viscosity: bool = True
+
+
+#: the flow models of `flow.model`, by name, and what they are
+MODEL_TRAITS: dict[str, FlowTraits] = {
+    "stokes": FlowTraits(stationary=True, linear=True),  # eqs. 2.5-2.6
+    "unsteady_stokes": FlowTraits(stationary=False, linear=True),  # eqs. 2.7-2.8, scheme 2.40
+}
+
+
+@dataclass
+class FlowState:
+    """Fluid unknowns (full global vectors) at time ``t`` after ``step`` steps."""
+
+    t: float
+    step: int
+    u: np.ndarray
+    p: np.ndarray
+
+
+class Forcing(Protocol):
+    """The IB load a flow model asks for during its step (the spread force of eq. 2.21)."""
+
+    def load(self, state: FlowState) -> np.ndarray | None: ...
+
+
+class FlowModel(Protocol):
+    traits: FlowTraits
+    dt: float
+
+    def initial_state(self, forcing: Forcing | None) -> FlowState: ...
+
+    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState: ...
+
+    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None
+              ) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def lattice_velocity(self, u: np.ndarray) -> np.ndarray: ...
+
+    def lattice_load(self, b_node: np.ndarray) -> np.ndarray: ...

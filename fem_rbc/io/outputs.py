@@ -1,0 +1,182 @@
+"""Output callbacks of a Simulation: fields, cell table and membrane frames at output steps,
+restart checkpoints, the steady-angle stop.  Files are written by the io writers they wrap."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fem_rbc.analysis.steady import SteadyState, detect_steady
+from fem_rbc.io.checkpoint import save_checkpoint
+from fem_rbc.io.progress import Progress
+from fem_rbc.membrane import diagnostics as dg
+from fem_rbc.simulation import SimState, Simulation
+from fem_rbc.timing import Timer
+
+CELL_COLUMNS = ["step", "t", "strain", "cell", "xc", "yc", "theta_deg", "area", "perimeter",
+                "taylor_D", "max_strain", "phase_deg"]
+
+
+def membranes(s: SimState) -> list:
+    return [] if s.bodies is None else s.bodies.of_kind("membrane")
+
+
+def cell_rows(s: SimState, strain_rate: float) -> list[list]:
+    """One CELL_COLUMNS row per cell (t in ms, lengths in um)."""
+    rows, k0 = [], 0
+    for m in membranes(s):
+        X = m.X
+        c, th = dg.centroid(X), dg.inclination_deg(X)
+        a, per, D = dg.area(X), dg.perimeter(X), dg.taylor_deformation(X)
+        ms, ph = dg.max_spring_strain(X, m.params.l0), dg.tank_treading_phase_deg(X)
+        fl = s.flow
+        rows += [[fl.step, fl.t * 1e-3, fl.t * strain_rate, k0 + k, c[k, 0], c[k, 1], th[k], a[k],
+                  per[k], D[k], ms[k], ph[k]] for k in range(len(X))]
+        k0 += len(X)
+    return rows
+
+
+class FluidSink:
+    """Velocity and pressure to fluid.xdmf (fem_rbc.io.fields.FluidWriter)."""
+
+    def __init__(self, writer):
+        self.writer = writer
+
+    def write(self, s: SimState) -> None:
+        self.writer.write(s.flow.u, s.flow.p, s.flow.t)
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class CellTableSink:
+    """Per-cell diagnostics to cells.csv (fem_rbc.io.run_folder.CsvSeries)."""
+
+    def __init__(self, csv, strain_rate: float):
+        self.csv, self.strain_rate = csv, strain_rate
+
+    def write(self, s: SimState) -> None:
+        self.csv.write(cell_rows(s, self.strain_rate))
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self.csv.close()
+
+
+class MembraneSink:
+    """Membrane polylines, appended (fem_rbc.io.membranes.MembraneSeries)."""
+
+    def __init__(self, series):
+        self.series = series
+
+    def write(self, s: SimState) -> None:
+        X = np.concatenate([m.X for m in membranes(s)])
+        self.series.write(s.flow.t, X)
+
+    def flush(self) -> None:
+        self.series.flush()
+
+    def close(self) -> None:
+        self.series.close()
+
+
+class AngleHistory:
+    """Inclination of the first cell at the output times, for the steady stop.  Only the last
+    ``keep`` us (plus one earlier sample) are kept: the steady test looks at its last window
+    only, and so neither its cost nor the checkpoint's grows with the run length."""
+
+    def __init__(self, keep: float, t: Sequence[float] = (), theta: Sequence[float] = ()):
+        self.keep, self.t, self.theta = keep, list(t), list(theta)
+
+    def append(self, t: float, theta: float) -> None:
+        self.t.append(t)
+        self.theta.append(theta)
+        n_old = int(np.searchsorted(self.t, t - self.keep)) - 1
+        if n_old > 0:
+            del self.t[:n_old], self.theta[:n_old]
+
+
+class Output:
+    """Callback: at every ``every``-th step and the last one, write the fields of the state to
+    the sinks, record the angle history and report progress."""
+
+    def __init__(self, sim: Simulation, sinks: Sequence, every: int, history: AngleHistory,
+                 progress: Progress, timer: Timer):
+        self.sim, self.sinks, self.every = sim, sinks, every
+        self.history, self.progress, self.timer = history, progress, timer
+
+    def due(self, s: SimState) -> bool:
+        n = s.flow.step
+        return n % self.every == 0 or n == self.sim.n_steps
+
+    def write(self, s: SimState) -> None:
+        f = self.sim.fields(s)
+        for sink in self.sinks:
+            sink.write(f)
+
+    def __call__(self, s: SimState) -> None:
+        if not self.due(s):
+            return
+        with self.timer("output"):
+            self.write(s)
+            info = {}
+            cells = membranes(s)
+            if cells:
+                X0 = cells[0].X[0]
+                self.history.append(s.flow.t, float(dg.inclination_deg(X0)))
+                c = dg.centroid(X0)
+                info = {"theta": self.history.theta[-1], "xc": c[0], "yc": c[1]}
+            self.progress.update(s.flow.step, s.flow.t, info)
+
+
+class SteadyStop:
+    """Callback: stop with status "steady" once the angle varies by less than ``tol_deg`` over
+    the last ``window_strain`` units of strain (fem_rbc.analysis.steady)."""
+
+    def __init__(self, history: AngleHistory, strain_rate: float, window_strain: float,
+                 tol_deg: float, timer: Timer):
+        self.history, self.rate = history, strain_rate
+        self.window, self.tol, self.timer = window_strain, tol_deg, timer
+
+    def result(self) -> SteadyState | None:
+        h = self.history
+        if len(h.t) < 2 or not self.rate > 0:
+            return None
+        return detect_steady(h.t, h.theta, self.rate, self.window, self.tol)
+
+    def __call__(self, s: SimState) -> str | None:
+        if not self.history.t or self.history.t[-1] != s.flow.t:
+            return None  # no new sample at this step
+        with self.timer("output"):
+            r = self.result()
+        return "steady" if r is not None and r.steady else None
+
+
+class Checkpointer:
+    """Callback: every ``every`` steps, flush the sinks and write checkpoint.npz atomically."""
+
+    def __init__(self, path, every: int, sinks: Sequence, history: AngleHistory, dt: float,
+                 root: bool):
+        self.path, self.every, self.sinks = path, every, sinks
+        self.history, self.dt, self.root = history, dt, root
+
+    def __call__(self, s: SimState) -> None:
+        if s.flow.step % self.every == 0:
+            self.save(s)
+
+    def save(self, s: SimState) -> None:
+        for sink in self.sinks:
+            sink.flush()
+        if not self.root:
+            return
+        bodies = {} if s.bodies is None else \
+            {k: v for b in s.bodies.bodies for k, v in b.checkpoint_state().items()}
+        save_checkpoint(self.path, t=s.flow.t, step=s.flow.step, u=s.flow.u, p=s.flow.p,
+                        dt=self.dt, hist_t=np.array(self.history.t),
+                        hist_theta=np.array(self.history.theta), **bodies)
