@@ -11,6 +11,8 @@ from fem_rbc.guards import Guards
 from fem_rbc.simulation import SimState, Simulation
 from fem_rbc.timing import Timer
 
+DEFAULT = Guards()
+
 
 def coupling(stokes: StokesSolver, dt: float, scheme: str = "euler", kernel: str = "peskin4"):
     timer = Timer()
@@ -24,12 +26,12 @@ def bodies(cell) -> BodySet:
     return BodySet((SpringMembrane(X, params),))
 
 
-def simulation(cp, b: BodySet, n_steps: int, guards: Guards = Guards()) -> Simulation:
+def simulation(cp, b: BodySet, n_steps: int, guards: Guards = DEFAULT) -> Simulation:
     state = SimState(cp.initial_flow(b), b)
     return Simulation(cp, state, n_steps, guards, cp.flow.spaces.grid.height)
 
 
-def run(cp, b: BodySet, n_steps: int, guards: Guards = Guards()) -> SimState:
+def run(cp, b: BodySet, n_steps: int, guards: Guards = DEFAULT) -> SimState:
     sim = simulation(cp, b, n_steps, guards)
     sim.run([])
     return sim.state
