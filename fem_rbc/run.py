@@ -25,7 +25,7 @@ from fem_rbc import scene
 from fem_rbc.bodies import BodySet
 from fem_rbc.bodies.membrane import SpringMembrane
 from fem_rbc.coupling import COUPLINGS
-from fem_rbc.coupling.transfer import Transfer, half_width
+from fem_rbc.coupling.transfer import Transfer
 from fem_rbc.flow.factory import build_flow_model
 from fem_rbc.flow.model import FlowState
 from fem_rbc.guards import Guards, UnstableError
@@ -74,9 +74,7 @@ def build(cfg: cfgmod.CaseConfig, ph: scene.Physics, cells0, comm: MPI.Comm,
         transfer = Transfer(flow, cfg.ib.kernel, timer)
         scheme = cfg.ib.scheme
     coupling = COUPLINGS[scheme](flow, transfer, timer)
-    guards = Guards(cfg.guards.max_strain, cfg.guards.max_area_change,
-                    half_width(cfg.ib.kernel) * grid.h)
-    return Built(flow, coupling, bodies, guards, setup_s)
+    return Built(flow, coupling, bodies, scene.guards(cfg), setup_s)
 
 
 def initial_state(b: Built, folder: RunFolder, resume: bool) -> tuple[SimState, dict]:

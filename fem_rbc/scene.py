@@ -16,6 +16,7 @@ import numpy as np
 from fem_rbc import units
 from fem_rbc.config import CaseConfig, ConfigError
 from fem_rbc.grid import ChannelGrid
+from fem_rbc.guards import Guards
 from fem_rbc.membrane import model, shapes
 
 
@@ -60,6 +61,16 @@ def check_models(cfg: CaseConfig) -> None:
 
     if cfg.cells:
         check_compatible(cfg.ib.scheme, cfg.flow.model)
+
+
+def guards(cfg: CaseConfig) -> Guards:
+    """The run's guards: section ``guards`` plus the wall gap at the kernel's half-width, where
+    the spread force (eq. 2.21) of a node starts to reach the Dirichlet wall rows."""
+    from fem_rbc.coupling.transfer import half_width
+
+    h = 10.0 / cfg.channel.points_per_10um
+    return Guards(cfg.guards.max_strain, cfg.guards.max_area_change,
+                  half_width(cfg.ib.kernel) * h)
 
 
 def grid_of(cfg: CaseConfig) -> ChannelGrid:

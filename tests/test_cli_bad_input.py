@@ -95,15 +95,22 @@ def test_corpus_size_and_headers():
 @pytest.mark.parametrize("case, expect", _params(CORPUS))
 def test_run_rejects(case, expect, tmp_path, capsys, no_mesh, no_output):
     out = tmp_path / "out"
-    t0 = time.perf_counter()
     rc = main(["run", str(case), "--out", str(out)])
-    elapsed = time.perf_counter() - t0
     cap = capsys.readouterr()
     assert rc == EXIT_BAD_INPUT, cap.err
     _check_message(cap.err, expect)
     assert cap.out == ""
     assert not out.exists(), "the results folder was created for a bad case"
-    assert elapsed < SLOW_S, f"{case.name} took {elapsed:.1f} s to be rejected"
+
+
+@pytest.mark.slow  # a wall-clock assert: not in the default suite
+def test_bad_cases_rejected_quickly(tmp_path, capsys):
+    for case in CORPUS:
+        t0 = time.perf_counter()
+        main(["run", str(case), "--out", str(tmp_path / case.stem)])
+        elapsed = time.perf_counter() - t0
+        capsys.readouterr()
+        assert elapsed < SLOW_S, f"{case.name} took {elapsed:.1f} s to be rejected"
 
 
 @pytest.mark.parametrize("case, expect", _params(CORPUS))
@@ -197,14 +204,11 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize("case, expect", _params(BAD / n for n in SUBPROCESS_CASES))
 def test_subprocess_run_rejects(case, expect, tmp_path):
     out = tmp_path / "out"
-    t0 = time.perf_counter()
     res = _cli("run", str(case), "--out", str(out), cwd=tmp_path)
-    elapsed = time.perf_counter() - t0
     assert res.returncode == EXIT_BAD_INPUT, res.stderr
     _check_message(res.stderr, expect)
     assert res.stdout == ""
     assert not out.exists()
-    assert elapsed < SLOW_S + 5, f"{case.name}: {elapsed:.1f} s"  # + interpreter start-up
 
 
 def test_subprocess_missing_case_file(tmp_path):

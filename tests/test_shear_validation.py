@@ -1,6 +1,6 @@
-"""§3.1 on coarse settings: a tank-treading cell in shear reaches a steady angle that rises with
-s* and falls with confinement (Fig. 3.4 trend), close to the 2D Keller-Skalak ellipse when
-unconfined, with the cell area conserved."""
+"""§3.1 validation runs (``make test-slow``): a tank-treading cell in shear reaches a steady angle
+that rises with s* and falls with confinement (Fig. 3.4 trend), a little above the 2D
+Keller-Skalak ellipse of the same reduced area, with the cell area conserved."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from fem_rbc.run import run_case
 
 BASE = {
     "name": "coarse_shear",
-    "channel": {"length_um": 20.0, "height_um": 14.0, "points_per_10um": 20},
+    "channel": {"length_um": 20.0, "height_um": 14.0, "points_per_10um": 40},
     "flow": {"model": "stokes", "drive": "shear", "shear_rate_per_s": 500.0},
     "ib": {"scheme": "implicit"},
     "time": {"dt_ms": 4e-3, "end_time_ms": 24.0, "output_every": 50, "checkpoint_every": 10**6,
@@ -27,6 +27,9 @@ def steady_angle(tmp_path, s_star: float, height: float) -> dict:
     res = run_case(config.from_dict(data), tmp_path / f"s{s_star}_{height}")
     assert res.summary["steady"], res.summary
     return res.summary
+
+
+pytestmark = pytest.mark.slow  # about 2 min on 2 cores
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +49,11 @@ def test_angle_falls_with_confinement(angles):
 def test_area_conserved_and_near_keller_skalak(angles):
     for key, s in angles.items():
         assert s["area_drift"] < 0.005, key
-    # moderately confined (R0/w = 0.4): within 6 deg of the unbounded fixed-shape theory
+    # R0/w = 0.4, 40 points per 10 um: a deformable cell sits a little above the fixed-shape
+    # ellipse of equal s* (shared/REFERENCE.md); measured +3.05 deg (s* 0.6) and +0.90 deg
+    # (0.9), and +3.75, +3.26, +2.50, +1.44 deg for s* 0.6-0.9 in the 28 um sweep of the README.
+    # A window of (0, 4] deg fails for a cell that is below the ellipse or off by more than the
+    # largest measured offset plus the coarse-grid bias (-1.2 deg from 20 to 40 points).
     for s_star in (0.6, 0.9):
         theory = keller_skalak_angle_for_reduced_area(s_star)
-        assert abs(angles[(s_star, 14.0)]["steady_angle_deg"] - theory) < 6.0
+        assert 0.0 < angles[(s_star, 14.0)]["steady_angle_deg"] - theory <= 4.0, s_star

@@ -209,6 +209,7 @@ def test_point_on_node_drops_zero_weights() -> None:
     assert W[LAT.node_id(8, 8), 0] == 0.25
 
 
+@pytest.mark.slow  # a wall-clock assert: not in the default suite
 def test_speed_for_ten_thousand_points() -> None:
     lat = Lattice(h=10 / 64, nx=640, ny=64)
     X = np.column_stack([RNG.uniform(-100, 200, 10_000), RNG.uniform(0, lat.H, 10_000)])

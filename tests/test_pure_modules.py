@@ -1,0 +1,44 @@
+"""The pure modules (DESIGN.md §1: membrane, kernels, config, units, theory, and the protocols
+and couplings) import with dolfinx, ufl, basix, ffcx and petsc4py blocked: fast tests and
+`fem-rbc info` need no FEniCSx."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PURE = ["fem_rbc.config", "fem_rbc.units", "fem_rbc.grid", "fem_rbc.guards", "fem_rbc.timing",
+        "fem_rbc.scene", "fem_rbc.info", "fem_rbc.membrane", "fem_rbc.membrane.model",
+        "fem_rbc.membrane.shapes", "fem_rbc.membrane.diagnostics", "fem_rbc.ib",
+        "fem_rbc.ib.kernels", "fem_rbc.ib.lattice", "fem_rbc.ib.fe_transfer", "fem_rbc.bodies",
+        "fem_rbc.bodies.membrane", "fem_rbc.coupling", "fem_rbc.coupling.transfer",
+        "fem_rbc.coupling.explicit", "fem_rbc.coupling.implicit", "fem_rbc.coupling.greens",
+        "fem_rbc.flow.model", "fem_rbc.simulation", "fem_rbc.analysis.theory",
+        "fem_rbc.analysis.steady", "fem_rbc.io.outputs"]
+BLOCKED = ["dolfinx", "ufl", "basix", "ffcx", "petsc4py", "dolfinx_mpc", "gmsh"]
+
+SCRIPT = """
+import importlib, sys
+for name in {blocked!r}:
+    sys.modules[name] = None  # any import of it raises ImportError
+importlib.import_module({module!r})
+"""
+
+
+@pytest.mark.parametrize("module", PURE)
+def test_imports_without_fenicsx(module):
+    r = subprocess.run([sys.executable, "-c", SCRIPT.format(blocked=BLOCKED, module=module)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr.strip().splitlines()[-1:]
+
+
+def test_blocking_works():
+    """The check itself: a dolfinx module does fail under the block."""
+    r = subprocess.run([sys.executable, "-c", SCRIPT.format(blocked=BLOCKED,
+                                                            module="fem_rbc.flow.stokes")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "dolfinx" in r.stderr.strip().splitlines()[-1]
