@@ -30,7 +30,7 @@ test-slow: setup  ## long validation runs
 	$(PY) -m pytest -q -m slow
 
 test-mpi: setup
-	mpirun --allow-run-as-root -n 2 $(PY) -m pytest -q -x tests/flow tests/ib tests/test_stepper.py
+	mpirun --allow-run-as-root -n 2 $(PY) -m pytest -q -x tests/flow tests/ib tests/coupling
 
 lint: setup
 	$(VENV)/bin/ruff check fem_rbc tests benchmarks

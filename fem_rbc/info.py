@@ -9,6 +9,7 @@ from fem_rbc.run import stable_dt_estimate
 
 def case_info(cfg: cfgmod.CaseConfig) -> dict:
     ph = scene.physics(cfg)
+    scene.check_models(cfg)
     grid = scene.grid_of(cfg)
     nx, ny = grid.nx, grid.ny
     n_vel = 2 * nx * (ny - 1)  # free velocity unknowns on the lattice
