@@ -8,9 +8,9 @@ import pytest
 import ufl
 
 from fem_rbc.analysis import theory
+from fem_rbc.flow.evaluate import evaluate_function
 from fem_rbc.flow.fields import assemble_load, integrate, to_function
 from fem_rbc.flow.stokes import StokesParams, StokesSolver
-from fem_rbc.ib.evaluate import evaluate_function
 from tests.conftest import cached_spaces
 
 ELEMENTS = ["taylor_hood", "p1_iso_p2"]

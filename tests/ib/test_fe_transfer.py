@@ -92,8 +92,8 @@ def dyadic_points(lat: Lattice, rng: np.random.Generator, m: int = 60) -> np.nda
 @pytest.mark.parametrize("element", ELEMS)
 def test_matches_dolfinx_point_evaluation(element: str) -> None:
     from fem_rbc.flow.constraints import build_reduction
+    from fem_rbc.flow.evaluate import evaluate_function
     from fem_rbc.flow.fields import to_function
-    from fem_rbc.ib.evaluate import evaluate_function
     from tests.conftest import cached_spaces
 
     spaces = cached_spaces(10.0, 5.0, 32, element)
