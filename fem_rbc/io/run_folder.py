@@ -1,6 +1,10 @@
 """The results folder of one run: creation rules, resolved case, summary, CSV series.
 
-Everything a run writes goes through here (or through :mod:`fem_rbc.io.fields`), on rank 0 only.
+Everything a run writes goes through here (or through :mod:`fem_rbc.io.fields` and
+:mod:`fem_rbc.io.membranes`), on rank 0 only.  A folder fem_rbc creates carries the marker
+`.fem_rbc_run` (JSON: fem_rbc version, creation time); --overwrite and --resume accept only such
+a folder (or an older fem_rbc one, see `is_fem_rbc_folder`), and --overwrite removes only the
+files of RUN_FILES, never anything else.
 Files that are rewritten (summary.json, checkpoints) are written atomically: temporary file, then
 rename, so a crash never leaves a half-written file.  CSV rows are flushed as they are written.
 """
@@ -8,9 +12,9 @@ rename, so a crash never leaves a half-written file.  CSV rows are flushed as th
 from __future__ import annotations
 
 import csv
+import datetime
 import json
 import os
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +24,19 @@ from mpi4py import MPI
 
 
 class OutputExistsError(RuntimeError):
-    pass
+    """The results folder cannot be used in the requested mode (nothing was touched)."""
+
+
+MARKER = ".fem_rbc_run"
+"""Name of the marker file that fem_rbc writes into every results folder it creates."""
+
+RUN_FILES: tuple[str, ...] = (
+    MARKER, "summary.json", "summary.json.tmp", "config.yaml", "config.yaml.tmp", "cells.csv",
+    "fluid.xdmf", "fluid.h5", "fluid.resume*.xdmf", "fluid.resume*.h5",
+    "membranes.*", "frames*.npy", "checkpoint.npz", "checkpoint.npz.tmp*", "fluid_lattice.npz",
+    "trajectories.png", "inclination.png", "shapes.png", "render.png",
+)
+"""Glob patterns of the files a run (and `fem-rbc plot`) writes: all that --overwrite removes."""
 
 
 def _jsonable(v: Any) -> Any:
@@ -43,25 +59,85 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+
+
+def has_marker(path: Path) -> bool:
+    """True if folder `path` holds a readable fem_rbc marker."""
+    marker = _read_json(path / MARKER)
+    return isinstance(marker, dict) and "fem_rbc_version" in marker
+
+
+def is_fem_rbc_folder(path: Path) -> bool:
+    """True if `path` carries fem_rbc's marker, or is an older fem_rbc folder (from before the
+    marker): a summary.json with the keys "case", "status" and "groups", next to config.yaml."""
+    if has_marker(path):
+        return True
+    summary = _read_json(path / "summary.json")
+    return (isinstance(summary, dict) and {"case", "status", "groups"} <= summary.keys()
+            and (path / "config.yaml").is_file())
+
+
+def run_files(path: Path) -> list[Path]:
+    """The files in `path` (not recursive, no folders) that match RUN_FILES."""
+    found = {p for pattern in RUN_FILES for p in path.glob(pattern)}
+    return sorted(p for p in found if p.is_file() or p.is_symlink())
+
+
+def _refusal(path: Path, mode: str) -> str | None:
+    """Why `path` cannot be opened in `mode`, or None if it can."""
+    if path.exists() and not path.is_dir():
+        return f"{path}: exists and is not a folder"
+    if not (path.exists() and any(path.iterdir())):
+        return f"{path}: nothing to resume (folder missing or empty)" if mode == "resume" \
+            else None
+    if mode == "new":
+        return (f"{path}: results folder exists and is not empty; use --overwrite to replace "
+                "it or --resume to continue it")
+    if is_fem_rbc_folder(path):
+        return None
+    verb = "overwrite" if mode == "overwrite" else "resume into"
+    names = sorted(p.name for p in path.iterdir())
+    held = ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
+    return (f"{path}: refusing to {verb} a folder that fem_rbc did not create (no {MARKER} "
+            f"marker, no fem_rbc summary.json with config.yaml; it holds {held}); nothing was "
+            "changed, choose another --out")
+
+
+def _write_marker(path: Path) -> None:
+    from fem_rbc import __version__
+
+    stamp = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    text = json.dumps({"fem_rbc_version": __version__, "created": stamp}) + "\n"
+    atomic_write_text(path / MARKER, text)
+
+
 class RunFolder:
-    """A results folder.  mode: "new" (must not exist or be empty), "overwrite", "resume"."""
+    """A results folder.  mode: "new" (must not exist or be empty), "overwrite" (an existing
+    folder only if fem_rbc made it; only fem_rbc's own files are removed), "resume" (a fem_rbc
+    folder).  Rank 0 decides and creates; every rank raises the same OutputExistsError."""
 
     def __init__(self, path: str | Path, mode: str = "new", comm: MPI.Comm = MPI.COMM_WORLD):
+        if mode not in ("new", "overwrite", "resume"):
+            raise ValueError(f"RunFolder mode {mode!r}: not new, overwrite or resume")
         self.path = Path(path)
         self.comm = comm
         self.root = comm.rank == 0
-        exists = self.path.exists() and any(self.path.iterdir())
-        if mode == "new" and exists:
-            raise OutputExistsError(
-                f"{self.path}: results folder exists and is not empty; use --overwrite to replace "
-                "it or --resume to continue it")
-        if mode == "resume" and not exists:
-            raise OutputExistsError(f"{self.path}: nothing to resume (folder missing or empty)")
-        comm.barrier()
+        error = _refusal(self.path, mode) if self.root else None
+        error = comm.bcast(error, root=0)
+        if error is not None:
+            raise OutputExistsError(error)
         if self.root:
-            if mode == "overwrite" and self.path.exists():
-                shutil.rmtree(self.path)
+            if mode == "overwrite":
+                for f in run_files(self.path) if self.path.is_dir() else []:
+                    f.unlink()
             self.path.mkdir(parents=True, exist_ok=True)
+            if mode != "resume" or not has_marker(self.path):
+                _write_marker(self.path)
         comm.barrier()
 
     def file(self, name: str) -> Path:
