@@ -1,0 +1,272 @@
+"""MembraneSeries: membranes.xdmf + membranes.bin appended frame by frame, never rewritten.
+
+The defect it replaces: every checkpoint rewrote the whole membrane history (inline-XML XDMF
+and frames.npy), so a checkpoint cost grew with the length of the run.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fem_rbc.io import membranes as mm
+from fem_rbc.io.membranes import MembraneSeries, read_membrane_frames
+
+CLOSE = b"</Grid>\n</Domain>\n</Xdmf>\n"  # the closing tags of the XDMF temporal collection
+N_CELLS, N = 2, 12
+
+
+def _frames(n: int, seed: int = 0, n_cells: int = N_CELLS, nodes: int = N):
+    """n frames of awkward float64 values (no short decimal form) at awkward times."""
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.01, 1.0, n)) / 3.0
+    X = rng.standard_normal((n, n_cells, nodes, 2)) * 10.0 ** rng.integers(-5, 5, (n, 1, 1, 1))
+    X[0, 0, 0] = [np.nextafter(1.0, 2.0), 5e-324]  # 1 + ulp and a subnormal
+    return t, X
+
+
+def _write(folder: Path, t, X, flush_every: int = 1) -> MembraneSeries:
+    s = MembraneSeries(folder, resume_t=None)
+    for k in range(len(t)):
+        s.write(float(t[k]), X[k])
+        if (k + 1) % flush_every == 0:
+            s.flush()
+    return s
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_round_trip_bit_exact(tmp_path):
+    t, X = _frames(9)
+    _write(tmp_path, t, X, flush_every=4).close()
+    t2, X2 = read_membrane_frames(tmp_path)
+    assert t2.dtype == np.float64 and X2.dtype == np.float64
+    assert t2.tobytes() == t.tobytes()  # times too: 17 significant digits in the XML
+    assert X2.shape == X.shape and X2.tobytes() == X.tobytes()
+
+
+def _wchar() -> int | None:
+    try:
+        for line in Path("/proc/self/io").read_text().splitlines():
+            if line.startswith("wchar:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def _append_one(s: MembraneSeries, folder: Path, t: float, X: np.ndarray):
+    """Append one frame and flush; (old files, new files, bytes this process wrote)."""
+    old = _files(folder)
+    w0 = _wchar()
+    s.write(t, X)
+    s.flush()
+    w1 = _wchar()
+    return old, _files(folder), None if w0 is None else w1 - w0
+
+
+def test_append_leaves_prefix_and_costs_the_same(tmp_path):
+    t, X = _frames(501)
+    s = _write(tmp_path, t[:10], X[:10], flush_every=10)
+    old10, new10, io10 = _append_one(s, tmp_path, t[10], X[10])
+    for k in range(11, 500):
+        s.write(float(t[k]), X[k])
+    s.flush()
+    old500, new500, io500 = _append_one(s, tmp_path, t[500], X[500])
+    s.close()
+    frame_bytes = N_CELLS * N * 2 * 8
+    added = {}
+    for n, old, new in ((10, old10, new10), (500, old500, new500)):
+        assert new["membranes.bin"][:len(old["membranes.bin"])] == old["membranes.bin"]
+        assert len(new["membranes.bin"]) - len(old["membranes.bin"]) == frame_bytes
+        head = old["membranes.xdmf"][:-len(CLOSE)]
+        assert old["membranes.xdmf"].endswith(CLOSE) and new["membranes.xdmf"].endswith(CLOSE)
+        assert new["membranes.xdmf"].startswith(head)  # earlier frames untouched
+        added[n] = new["membranes.xdmf"][len(head):-len(CLOSE)]
+    assert added[10].count(b"\n") == added[500].count(b"\n") == 1  # one Grid line per frame
+    # the same line, up to the digits of the growing byte offset and of the time
+    def template(line: bytes) -> bytes:
+        return re.sub(rb'Value="[^"]*"', b"T", re.sub(rb"\d+-->", b"S", re.sub(
+            rb'Seek="[1-9]\d*"', b"S", line)))
+    assert template(added[10]) == template(added[500])
+    seeks = [int(re.findall(rb'Seek="(\d+)"', added[n])[-1]) for n in (10, 500)]
+    assert len(added[500]) - len(added[10]) == 2 * (len(str(seeks[1])) - len(str(seeks[0])))
+    if io10 is not None:  # bytes handed to write(2): a rewrite of the history would show here
+        assert io500 - io10 == len(added[500]) - len(added[10])
+        assert io10 < frame_bytes + 2 * (len(added[10]) + len(CLOSE))
+
+
+def test_resume_drops_frames_after_the_checkpoint(tmp_path):
+    t, X = _frames(10, seed=1)
+    ref = tmp_path / "uninterrupted"
+    _write(ref, t, X, flush_every=3).close()
+    run = tmp_path / "killed"
+    # flushed after frames 3, 6 (checkpoints) and 9 (killed before its checkpoint was saved)
+    s = _write(run, t[:9], X[:9], flush_every=3)
+    s.write(float(t[9]), X[9])  # frame 10 lands in the data file, never in the XML
+    s._bin.flush()
+    del s  # "kill": no close(), no final flush of the XML
+    t_done, _ = read_membrane_frames(run)
+    assert len(t_done) == 9  # what the killed run left readable
+    resumed = MembraneSeries(run, resume_t=float(t[5]))  # last checkpoint: frame 6
+    assert resumed.n_frames == 6
+    for k in range(6, 10):
+        resumed.write(float(t[k]), X[k])
+    resumed.close()
+    assert _files(run) == _files(ref)  # byte for byte the uninterrupted series
+    t2, X2 = read_membrane_frames(run)
+    assert t2.tobytes() == t.tobytes() and X2.tobytes() == X.tobytes()
+
+
+def test_resume_after_a_kill_inside_flush(tmp_path):
+    """A torn last XML line and unreferenced data bytes are dropped on resume."""
+    t, X = _frames(8, seed=2)
+    ref = tmp_path / "ref"
+    _write(ref, t, X).close()
+    run = tmp_path / "run"
+    _write(run, t[:5], X[:5]).close()
+    xml = (run / "membranes.xdmf").read_bytes()
+    line = xml[:-len(CLOSE)].rsplit(b"\n", 2)[1]
+    (run / "membranes.xdmf").write_bytes(xml[:-len(CLOSE)] + line[:57])  # torn mid-line
+    with open(run / "membranes.bin", "ab") as fh:
+        fh.write(b"\x00" * 100)
+    assert len(read_membrane_frames(run)[0]) == 5  # the reader stops at the torn line
+    s = MembraneSeries(run, resume_t=float(t[4]))
+    for k in range(5, 8):
+        s.write(float(t[k]), X[k])
+    s.close()
+    assert _files(run) == _files(ref)
+
+
+def _dataitem_array(folder: Path, item: ET.Element) -> np.ndarray:
+    """Read a Format="Binary" DataItem the way an XDMF reader does, from its attributes."""
+    assert item.get("Format") == "Binary" and item.get("Endian") == "Little"
+    kind = {"Float": "f", "Int": "i"}[item.get("NumberType")]
+    dtype = np.dtype(f"<{kind}{item.get('Precision')}")
+    dims = tuple(int(d) for d in item.get("Dimensions").split())
+    data = np.fromfile(folder / item.text.strip(), dtype=dtype, count=int(np.prod(dims)),
+                       offset=int(item.get("Seek")))
+    assert data.size == np.prod(dims)  # the Seek + Dimensions lie inside the file
+    return data.reshape(dims)
+
+
+@pytest.mark.parametrize("max_seek", [mm.MAX_SEEK, 1000])  # 1000: several data files
+def test_xdmf_dataitems_point_at_the_frames(tmp_path, monkeypatch, max_seek):
+    monkeypatch.setattr(mm, "MAX_SEEK", max_seek)
+    t, X = _frames(7, seed=3)
+    _write(tmp_path, t, X, flush_every=2).close()
+    root = ET.parse(tmp_path / "membranes.xdmf").getroot()
+    assert root.tag == "Xdmf" and root.get("Version") == "3.0"
+    (coll,) = root.find("Domain").findall("Grid")
+    assert coll.get("GridType") == "Collection" and coll.get("CollectionType") == "Temporal"
+    grids = coll.findall("Grid")
+    assert len(grids) == len(t)
+    ring = [[c * N + i for i in range(N)] + [c * N] for c in range(N_CELLS)]  # closed rings
+    data_files = set()
+    for k, g in enumerate(grids):
+        assert float(g.find("Time").get("Value")) == t[k]
+        topo = g.find("Topology")
+        assert topo.get("TopologyType") == "Polyline"
+        assert int(topo.get("NodesPerElement")) == N + 1
+        assert int(topo.get("NumberOfElements")) == N_CELLS
+        assert _dataitem_array(tmp_path, topo.find("DataItem")).tolist() == ring
+        geo = g.find("Geometry")
+        assert geo.get("GeometryType") == "XY"
+        item = geo.find("DataItem")
+        data_files.add(item.text.strip())
+        assert np.array_equal(_dataitem_array(tmp_path, item), X[k].reshape(-1, 2))
+    # 1000 bytes: 104 of rings + 3 frames of 384 in membranes.bin, 3 in .1.bin, 1 in .2.bin
+    assert data_files == ({"membranes.bin"} if max_seek > 10**6 else
+                          {"membranes.bin", "membranes.1.bin", "membranes.2.bin"})
+    t2, X2 = read_membrane_frames(tmp_path)
+    assert X2.tobytes() == X.tobytes()
+
+
+def test_vtk_xdmf_reader_loads_every_frame(tmp_path):
+    vtk = pytest.importorskip("vtk")
+    if not hasattr(vtk, "vtkXdmfReader"):
+        pytest.skip("this vtk has no vtkXdmfReader")
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    t, X = _frames(5, seed=4)
+    _write(tmp_path, t, X, flush_every=5).close()
+    r = vtk.vtkXdmfReader()
+    r.SetFileName(str(tmp_path / "membranes.xdmf"))
+    r.UpdateInformation()
+    times = r.GetOutputInformation(0).Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
+    assert np.array_equal(times, t)
+    for k in [0, 3, 1, 4, 2]:  # out of order: each time step must bring its own points
+        r.UpdateTimeStep(t[k])
+        grid = r.GetOutputDataObject(0)
+        pts = vtk_to_numpy(grid.GetPoints().GetData())
+        assert np.array_equal(pts[:, :2], X[k].reshape(-1, 2)) and not pts[:, 2].any()
+        assert grid.GetNumberOfCells() == N_CELLS
+        for c in range(N_CELLS):
+            cell = grid.GetCell(c)
+            ids = [cell.GetPointId(i) for i in range(cell.GetNumberOfPoints())]
+            assert cell.GetClassName() == "vtkPolyLine" and ids[0] == ids[-1] == c * N
+            assert ids[:-1] == list(range(c * N, c * N + N))
+
+
+def test_fresh_series_replaces_an_old_one(tmp_path, monkeypatch):
+    monkeypatch.setattr(mm, "MAX_SEEK", 500)
+    t, X = _frames(6, seed=5)
+    _write(tmp_path, t, X).close()
+    assert (tmp_path / "membranes.2.bin").exists()
+    monkeypatch.setattr(mm, "MAX_SEEK", 2**31 - 1)
+    _write(tmp_path, t[:2], X[:2]).close()  # a new run in the same folder (resume_t=None)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["membranes.bin", "membranes.xdmf"]
+    assert read_membrane_frames(tmp_path)[1].tobytes() == X[:2].tobytes()
+    MembraneSeries(tmp_path).close()  # a new run that writes no frame leaves no stale series
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_shape_mismatch_is_refused(tmp_path):
+    s = MembraneSeries(tmp_path)
+    s.write(0.0, np.zeros((2, 5, 2)))
+    with pytest.raises(ValueError, match="2 cells of 5 nodes"):
+        s.write(1.0, np.zeros((2, 6, 2)))
+    with pytest.raises(ValueError, match="expected"):
+        s.write(1.0, np.zeros((10, 2)))
+    s.close()
+    resumed = MembraneSeries(tmp_path, resume_t=0.0)
+    with pytest.raises(ValueError, match="2 cells of 5 nodes"):
+        resumed.write(1.0, np.zeros((3, 5, 2)))
+    resumed.close()
+
+
+class _Rank1:
+    rank, size = 1, 2
+
+
+def test_only_rank_0_writes(tmp_path):
+    s = MembraneSeries(tmp_path / "out", comm=_Rank1())
+    s.write(0.0, np.ones((1, 4, 2)))
+    s.flush()
+    s.close()
+    assert not (tmp_path / "out").exists()
+
+
+def test_legacy_frames_npy(tmp_path):
+    """Folders from before this format: read from frames.npy; a resume carries them over."""
+    t, X = _frames(5, seed=6)
+    np.save(tmp_path / "frames.npy", X)
+    np.save(tmp_path / "frames_t.npy", t)
+    (tmp_path / "membranes.xdmf").write_text('<?xml version="1.0" ?>\n<Xdmf Version="3.0">'
+                                             "<Domain></Domain></Xdmf>\n")  # old inline XML
+    t1, X1 = read_membrane_frames(tmp_path)
+    assert t1.tobytes() == t.tobytes() and X1.tobytes() == X.tobytes()
+    s = MembraneSeries(tmp_path, resume_t=float(t[2]))
+    s.write(9.0, X[4])
+    s.close()
+    t2, X2 = read_membrane_frames(tmp_path)
+    assert t2.tolist() == [*t[:3].tolist(), 9.0]
+    assert X2.tobytes() == np.concatenate([X[:3], X[4:5]]).tobytes()
+    with pytest.raises(FileNotFoundError):
+        read_membrane_frames(tmp_path / "nothing")
