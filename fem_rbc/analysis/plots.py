@@ -1,6 +1,7 @@
 """`fem-rbc plot DIR`: pictures of a finished (or crashed) run, from its files only.
 
-Reads cells.csv, frames.npy/frames_t.npy and fluid_lattice.npz; writes
+Reads cells.csv, the membrane frames (membranes.xdmf via fem_rbc.io.membranes.read_membrane_frames,
+or frames.npy/frames_t.npy of older folders) and fluid_lattice.npz; writes
 trajectories.png (centroid y against x and t), inclination.png (theta against strain/time),
 shapes.png (membrane snapshots) and render.png (pyvista offscreen: velocity magnitude with the
 cell outlines; matplotlib fallback if pyvista cannot render).
@@ -17,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
+
 
 def read_cells_csv(path: Path) -> dict[str, np.ndarray]:
     data = np.genfromtxt(path, delimiter=",", names=True)
@@ -25,67 +28,83 @@ def read_cells_csv(path: Path) -> dict[str, np.ndarray]:
 
 
 def plot_run(folder: Path) -> list[Path]:
+    """Write the plots of results folder `folder` from whatever files it has; their paths."""
     folder = Path(folder)
     out: list[Path] = []
     sfile = folder / "summary.json"
     summary = json.loads(sfile.read_text()) if sfile.exists() else {}
-    L, H = summary.get("channel_um", [None, None])
+    H = summary.get("channel_um", [None, None])[1]
     if (folder / "cells.csv").exists():
         c = read_cells_csv(folder / "cells.csv")
-        cells = np.unique(c["cell"]).astype(int)
-        fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
-        for k in cells:
-            m = c["cell"] == k
-            ax[0].plot(c["t"][m], c["yc"][m], label=f"cell {k}")
-            ax[1].plot(c["xc"][m], c["yc"][m])
-        ax[0].set(xlabel="t [ms]", ylabel="y_c [um]", title="centroid height")
-        ax[1].set(xlabel="x_c [um] (unwrapped)", ylabel="y_c [um]", title="trajectory")
-        if H:
-            for a in ax:
-                a.set_ylim(0, H)
-        ax[0].legend()
-        fig.tight_layout()
-        out.append(_save(fig, folder / "trajectories.png"))
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        xaxis = "strain" if np.any(c["strain"] > 0) else "t"
-        for k in cells:
-            m = c["cell"] == k
-            ax.plot(c[xaxis][m], c["theta_deg"][m], label=f"cell {k}")
-        angle = summary.get("steady_angle_deg")
-        if angle is not None:
-            ax.axhline(angle, ls="--", c="k", lw=0.8, label=f"steady {angle:.2f} deg")
-        ax.set(xlabel="strain" if xaxis == "strain" else "t [ms]", ylabel="inclination [deg]")
-        ax.legend()
-        fig.tight_layout()
-        out.append(_save(fig, folder / "inclination.png"))
+        out.append(_plot_trajectories(c, H, folder / "trajectories.png"))
+        out.append(_plot_inclination(c, summary.get("steady_angle_deg"),
+                                     folder / "inclination.png"))
     frames = _frames(folder)
     if frames is not None:
-        t, X = frames
-        picks = np.unique(np.linspace(0, len(t) - 1, min(6, len(t))).astype(int))
-        fig, ax = plt.subplots(figsize=(10, 3))
-        for n, i in enumerate(picks):
-            for cell in X[i]:
-                ring = np.vstack([cell, cell[:1]])
-                ax.plot(ring[:, 0], ring[:, 1], color=plt.cm.viridis(n / max(len(picks) - 1, 1)),
-                        lw=1)
-                ax.plot(cell[0, 0], cell[0, 1], "o", ms=3, color="r")
-        if H:
-            ax.axhline(0, c="k")
-            ax.axhline(H, c="k")
-        ax.set_aspect("equal")
-        ax.set(xlabel="x [um]", ylabel="y [um]", title="membrane snapshots (red: marked node)")
-        fig.tight_layout()
-        out.append(_save(fig, folder / "shapes.png"))
+        out.append(_plot_shapes(*frames, H, folder / "shapes.png"))
     if (folder / "fluid_lattice.npz").exists():
         out.append(render(folder, frames))
     return out
 
 
-def _frames(folder: Path):
-    f, ft = folder / "frames.npy", folder / "frames_t.npy"
-    if f.exists() and ft.exists():
-        return np.load(ft), np.load(f)
-    return None
+def _plot_trajectories(c: dict[str, np.ndarray], H: float | None, path: Path) -> Path:
+    """Centroid height against t, and the trajectory y_c(x_c), per cell."""
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
+    for k in np.unique(c["cell"]).astype(int):
+        m = c["cell"] == k
+        ax[0].plot(c["t"][m], c["yc"][m], label=f"cell {k}")
+        ax[1].plot(c["xc"][m], c["yc"][m])
+    ax[0].set(xlabel="t [ms]", ylabel="y_c [um]", title="centroid height")
+    ax[1].set(xlabel="x_c [um] (unwrapped)", ylabel="y_c [um]", title="trajectory")
+    if H:
+        for a in ax:
+            a.set_ylim(0, H)
+    ax[0].legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _plot_inclination(c: dict[str, np.ndarray], angle: float | None, path: Path) -> Path:
+    """Inclination against strain (against t without shear), with the steady angle if any."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    xaxis = "strain" if np.any(c["strain"] > 0) else "t"
+    for k in np.unique(c["cell"]).astype(int):
+        m = c["cell"] == k
+        ax.plot(c[xaxis][m], c["theta_deg"][m], label=f"cell {k}")
+    if angle is not None:
+        ax.axhline(angle, ls="--", c="k", lw=0.8, label=f"steady {angle:.2f} deg")
+    ax.set(xlabel="strain" if xaxis == "strain" else "t [ms]", ylabel="inclination [deg]")
+    ax.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _plot_shapes(t: np.ndarray, X: np.ndarray, H: float | None, path: Path) -> Path:
+    """Up to 6 membrane snapshots, evenly spread over the run, marked node in red."""
+    picks = np.unique(np.linspace(0, len(t) - 1, min(6, len(t))).astype(int))
+    fig, ax = plt.subplots(figsize=(10, 3))
+    for n, i in enumerate(picks):
+        color = plt.cm.viridis(n / max(len(picks) - 1, 1))
+        for cell in X[i]:
+            ring = np.vstack([cell, cell[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], color=color, lw=1)
+            ax.plot(cell[0, 0], cell[0, 1], "o", ms=3, color="r")
+    if H:
+        ax.axhline(0, c="k")
+        ax.axhline(H, c="k")
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [um]", ylabel="y [um]", title="membrane snapshots (red: marked node)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _frames(folder: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, X) of the membrane frames (membranes.xdmf, or an older frames.npy); None if none."""
+    try:
+        t, X = read_membrane_frames(folder)
+    except FileNotFoundError:
+        return None
+    return (t, X) if len(t) else None
 
 
 def _save(fig, path: Path) -> Path:
