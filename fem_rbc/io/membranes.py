@@ -80,7 +80,6 @@ class _Frame:
 
 @dataclass
 class _Layout:
-    header_end: int
     frames: list[_Frame]
     shape: tuple[int, int] | None  # (n_cells, N)
 
@@ -96,7 +95,7 @@ def _scan(xml: Path) -> _Layout | None:
         nl = text.find(b"\n", pos)
         m = _FRAME_RE.fullmatch(text[pos:nl + 1].decode("ascii", "replace")) if nl >= 0 else None
         if m is None:
-            return _Layout(len(HEADER), frames, shape)
+            return _Layout(frames, shape)
         cells, nodes = int(m["cells"]), int(m["nodes"])
         shape = (cells, nodes - 1)
         frames.append(_Frame(float(m["t"]), _part_of(m["data"]), int(m["seek"]),
@@ -163,7 +162,6 @@ class MembraneSeries:
             self._import_legacy(resume_t)
 
     # -- opening ------------------------------------------------------------------------------
-
     def _remove_data_files(self, keep_upto: int = -1) -> None:
         for p in self.folder.glob("membranes*.bin"):
             if re.fullmatch(r"membranes(\.\d+)?\.bin", p.name) and _part_of(p.name) > keep_upto:
