@@ -30,9 +30,9 @@ from fem_rbc.flow.factory import build_flow_model
 from fem_rbc.flow.model import FlowState
 from fem_rbc.guards import Guards, UnstableError
 from fem_rbc.io import outputs as out
-from fem_rbc.io._frames_stub import MembraneSeries
 from fem_rbc.io.checkpoint import load_checkpoint
 from fem_rbc.io.fields import FluidWriter
+from fem_rbc.io.membranes import MembraneSeries
 from fem_rbc.io.progress import Progress
 from fem_rbc.io.run_folder import CsvSeries, RunFolder
 from fem_rbc.membrane import diagnostics as dg

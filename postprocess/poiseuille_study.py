@@ -25,6 +25,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 H = 10.0
 
@@ -81,7 +83,7 @@ def plot(out: Path, rows: list[dict]) -> None:
     n = len(rows)
     fig, axes = plt.subplots(n, 1, figsize=(5, 1.6 * n), squeeze=False)
     for a, r in zip(axes[:, 0], rows):
-        X = np.load(out / r["name"] / "frames.npy")[-1][0]
+        X = read_membrane_frames(out / r["name"])[1][-1][0]
         c = X.mean(axis=0)
         ring = np.vstack([X, X[:1]]) - [c[0], 0]
         a.plot(ring[:, 0], ring[:, 1], "r-")

@@ -78,7 +78,7 @@ def test_cell_run_outputs(cell_run):
     # the cell starts tank-treading towards a smaller angle (Keller-Skalak: theta < 30 deg)
     theta = data[:, cols.index("theta_deg")]
     assert theta[-1] < theta[0]
-    assert (cell_run / "membranes.xdmf").exists() and (cell_run / "frames.npy").exists()
+    assert (cell_run / "membranes.xdmf").exists() and (cell_run / "membranes.bin").exists()
 
 
 def test_plot_command(cell_run):

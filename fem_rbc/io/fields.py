@@ -1,4 +1,4 @@
-"""Fluid fields as XDMF time series (ParaView), membranes as XDMF polylines.
+"""Fluid fields as XDMF time series (ParaView); membranes are in fem_rbc.io.membranes.
 
 dolfinx 0.5's XDMFFile writes P1 data only (a P2 field silently becomes vertex values), so the
 velocity is interpolated into a P1 vector space of the mesh and the pressure is written on its P1
@@ -45,33 +45,3 @@ class FluidWriter:
 
     def close(self) -> None:
         self.file.close()
-
-
-def write_membrane_xdmf(path: Path, frames: list[tuple[float, np.ndarray]]) -> None:
-    """Membrane polylines (closed rings of every cell) as an XDMF/HDF-free ASCII time series.
-
-    frames: list of (t, X) with X of shape (n_cells, N, 2).  Written as plain XML with inline
-    data (no HDF5 needed), one Grid per time in a temporal collection; opens in ParaView.
-    """
-    lines = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0"><Domain>',
-             '<Grid Name="membranes" GridType="Collection" CollectionType="Temporal">']
-    for t, X in frames:
-        n_cells, n, _ = X.shape
-        pts = X.reshape(-1, 2)
-        seg = []
-        for c in range(n_cells):
-            base = c * n
-            seg.extend([[base + i, base + (i + 1) % n] for i in range(n)])
-        pts_txt = " ".join(f"{x:.9g} {y:.9g} 0" for x, y in pts)
-        seg_txt = " ".join(f"{a} {b}" for a, b in seg)
-        lines += [f'<Grid Name="m" GridType="Uniform"><Time Value="{t:.9g}"/>',
-                  f'<Topology TopologyType="Polyline" NodesPerElement="2" '
-                  f'NumberOfElements="{len(seg)}">',
-                  f'<DataItem Format="XML" Dimensions="{len(seg)} 2">{seg_txt}</DataItem>',
-                  '</Topology><Geometry GeometryType="XYZ">',
-                  f'<DataItem Format="XML" Dimensions="{len(pts)} 3">{pts_txt}</DataItem>',
-                  '</Geometry></Grid>']
-    lines += ["</Grid></Domain></Xdmf>"]
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(path)
