@@ -35,3 +35,20 @@ class BodyForcing:
         with self.timer("membrane"):
             F = self.bodies.forces()
         return self.transfer.spread(self.bodies.markers, F)
+
+
+class MovingForcing:
+    """Steps 1-4 of §2.5.3 (or step 2 of the Lie splitting, §2.5.2) as the forcing of a flow step:
+    on ``load(state)`` the markers move with the velocity of ``state`` (eqs. 2.24-2.25) and the
+    forces at the new positions (eq. 2.12) are spread (eq. 2.21).  A flow model calls it when its
+    splitting needs the IB load (Stokes: with u^n; Lie splitting: after the projection 2.29), and
+    ``moved`` then holds the new bodies."""
+
+    def __init__(self, transfer: Transfer, bodies: BodySet, dt: float, timer: Timer):
+        self.transfer, self.bodies, self.dt, self.timer = transfer, bodies, dt, timer
+        self.moved: BodySet | None = None
+
+    def load(self, state: FlowState) -> np.ndarray:
+        U = self.transfer.interpolate(self.bodies.markers, state.u)
+        self.moved = self.bodies.moved(U, self.dt)
+        return BodyForcing(self.transfer, self.moved, self.timer).load(state)

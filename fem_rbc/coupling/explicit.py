@@ -8,14 +8,15 @@ One Euler step, as named sub-steps:
     4. spread       f_B = S(X^{n+1}) F^{n+1}        (eq. 2.21)
     5. flow step    with f = f_p + f_B              (eq. 2.40; the flow model orders its parts)
 
-Steps 3-4 are the forcing the flow model asks for.  The ``midpoint`` scheme (stationary flow
+Steps 1-4 are the forcing the flow model asks for (base.MovingForcing): Stokes asks with u^n,
+the Lie splitting of §2.5.2 after its projection step.  The ``midpoint`` scheme (stationary flow
 only) is the second-order predictor-corrector X* = X^n + dt/2 U(X^n), X^{n+1} = X^n + dt U(X*).
 """
 
 from __future__ import annotations
 
 from fem_rbc.bodies import BodySet
-from fem_rbc.coupling.base import BodyForcing, Requirements
+from fem_rbc.coupling.base import BodyForcing, MovingForcing, Requirements
 from fem_rbc.coupling.transfer import Transfer
 from fem_rbc.flow.model import FlowModel, FlowState
 from fem_rbc.timing import Timer
@@ -37,9 +38,9 @@ class ExplicitEuler:
         return self.flow.initial_state(self.forcing(bodies))
 
     def step(self, state: FlowState, bodies: BodySet) -> tuple[FlowState, BodySet]:
-        U = self.transfer.interpolate(bodies.markers, state.u)
-        moved = bodies.moved(U, self.flow.dt)
-        return self.flow.step(state, self.forcing(moved)), moved
+        forcing = MovingForcing(self.transfer, bodies, self.flow.dt, self.timer)
+        new = self.flow.step(state, forcing)
+        return new, forcing.moved
 
     def refresh(self, state: FlowState, bodies: BodySet) -> FlowState:
         """The fluid field of the current bodies (already carried by the state)."""
