@@ -83,8 +83,9 @@ class FluidConfig:
 
 @dataclass(frozen=True)
 class FlowConfig:
-    model: str = _f("stokes", "flow model: stokes (eq. 2.5, alpha=0) or unsteady_stokes "
-                    "(eq. 2.7, alpha=1)", choices=("stokes", "unsteady_stokes"))
+    model: str = _f("stokes", "flow model: stokes (eq. 2.5, alpha=0), unsteady_stokes "
+                    "(eq. 2.7, alpha=1) or navier_stokes (Lie splitting, §2.5.2)",
+                    choices=("stokes", "unsteady_stokes", "navier_stokes"))
     drive: str = _f("poiseuille", "poiseuille (body force, fixed walls) or shear (moving walls)",
                     choices=("poiseuille", "shear", "none"))
     u_max_cm_s: float = _f(1.8, "centre-line velocity of the cell-free Poiseuille flow [cm/s]",
@@ -94,8 +95,11 @@ class FlowConfig:
                       choices=("taylor_hood", "p1_iso_p2"))
     solver: str = _f("mumps", "linear solver: mumps (LU) or fieldsplit (Schur FGMRES)",
                      choices=("mumps", "fieldsplit"))
-    initial: str = _f("rest", "initial fluid state for unsteady_stokes: rest or steady "
-                      "(the cell-free drive)", choices=("rest", "steady"))
+    initial: str = _f("rest", "initial fluid state of unsteady_stokes, navier_stokes: rest or "
+                      "steady (the cell-free drive)", choices=("rest", "steady"))
+    advection_cfl: float = _f(0.5, "navier_stokes: advection sub-steps tau = dt/Q with "
+                              "tau |U|/h <= this (§2.6.1; measured stability edge 0.9-1.0)",
+                              0, 10, True)
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,11 @@ class Guards:
     ``wall_gap``: nodes must stay this far from the walls.  The run sets it to the kernel's
     half-width (2h for Peskin's 4-point delta, eq. 2.23): closer than that, part of a node's
     spread force (eq. 2.21) lands on the Dirichlet wall rows and would be lost silently.
+    ``max_speed``: the run sets it to 100x the drive's velocity scale, so that an explicit
+    advection past its CFL bound (§2.6.1) stops within a few steps, long before inf/NaN.
     """
 
     max_strain: float = 0.5
     max_area_change: float = 0.05
     wall_gap: float = 0.0
+    max_speed: float = float("inf")  # |u| beyond this: the run has blown up (code units)

@@ -225,6 +225,9 @@ class Loop:
             else None,
             "final_angle_deg": theta[-1] if theta else None,
         })
+        flow_status = getattr(self.b.flow, "status", None)
+        if flow_status is not None:
+            res["advection_substeps"] = flow_status()
         if s.bodies is not None:
             m = s.bodies.bodies[0]
             res["area_drift"] = float(np.max(np.abs(dg.area(m.X) / m.area0 - 1)))

@@ -51,7 +51,7 @@ def physics(cfg: CaseConfig) -> Physics:
         shear = units.from_si(cfg.flow.shear_rate_per_s, "shear_rate")
         u_ref = units.couette_wall_speed(shear, H)
         u_bottom, u_top = -u_ref, u_ref
-    alpha = 0 if cfg.flow.model == "stokes" else 1
+    alpha = 0 if cfg.flow.model == "stokes" else 1  # navier_stokes: non-stationary too
     return Physics(rho, mu, dt, n_steps, alpha, f_x, u_bottom, u_top, shear, u_ref)
 
 
@@ -69,8 +69,9 @@ def guards(cfg: CaseConfig) -> Guards:
     from fem_rbc.coupling.transfer import half_width
 
     h = 10.0 / cfg.channel.points_per_10um
+    u_ref = physics(cfg).u_ref
     return Guards(cfg.guards.max_strain, cfg.guards.max_area_change,
-                  half_width(cfg.ib.kernel) * h)
+                  half_width(cfg.ib.kernel) * h, 100 * u_ref if u_ref > 0 else float("inf"))
 
 
 def grid_of(cfg: CaseConfig) -> ChannelGrid:

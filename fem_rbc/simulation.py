@@ -39,8 +39,12 @@ class Simulation:
     def check(self, s: SimState) -> None:
         """Raise UnstableError on NaN/inf, over-stretched springs, area loss, wall contact."""
         cause = None
-        if not np.isfinite(s.flow.u).all():
+        speed = float(np.abs(s.flow.u).max()) if s.flow.u.size else 0.0
+        if not np.isfinite(speed):
             cause = "NaN/inf in the velocity"
+        elif speed > self.guards.max_speed:
+            cause = (f"|u| = {speed:.3g} exceeds guards' max_speed = {self.guards.max_speed:.3g} "
+                     "(100x the drive velocity)")
         elif s.bodies is not None:
             cause = s.bodies.check(self.guards, self.height)
         if cause:

@@ -6,28 +6,45 @@ from collections.abc import Callable
 
 from mpi4py import MPI
 
+from fem_rbc.flow.lie_ns import LieNavierStokes
 from fem_rbc.flow.model import FlowModel
 from fem_rbc.flow.spaces import make_spaces
 from fem_rbc.flow.stokes import StokesModel, StokesParams, StokesSolver
 from fem_rbc.timing import Timer
 
 
+def _drive(ph) -> dict:
+    return {"mu": ph.mu, "u_bottom": ph.u_bottom, "u_top": ph.u_top,
+            "body_force": (ph.f_x, 0.0)}
+
+
+def _initial_velocity(cfg, ph, spaces, comm: MPI.Comm):
+    """flow.initial of a non-stationary model: rest (None) or the cell-free steady drive."""
+    if ph.alpha == 1 and cfg.flow.initial == "steady":
+        return StokesSolver(spaces, StokesParams(**_drive(ph)), comm).solve()[0]
+    return None
+
+
 def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> StokesModel:
     """Scheme 2.40: alpha = 0 (flow.model: stokes) or 1 (unsteady_stokes)."""
     spaces = make_spaces(grid, cfg.flow.element, comm)
-    drive = {"mu": ph.mu, "u_bottom": ph.u_bottom, "u_top": ph.u_top,
-             "body_force": (ph.f_x, 0.0)}
     solver = StokesSolver(spaces, StokesParams(rho=ph.rho, alpha=ph.alpha, dt=ph.dt,
-                                               solver=cfg.flow.solver, **drive), comm)
-    u0 = None
-    if ph.alpha == 1 and cfg.flow.initial == "steady":  # start from the cell-free drive
-        u0 = StokesSolver(spaces, StokesParams(**drive), comm).solve()[0]
-    return StokesModel(solver, timer, u0)
+                                               solver=cfg.flow.solver, **_drive(ph)), comm)
+    return StokesModel(solver, timer, _initial_velocity(cfg, ph, spaces, comm))
+
+
+def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavierStokes:
+    """The Lie splitting of §2.5.2 (2.29)-(2.31) with wave-like advection (2.42)-(2.46)."""
+    spaces = make_spaces(grid, cfg.flow.element, comm)
+    params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, **_drive(ph))
+    return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl,
+                           _initial_velocity(cfg, ph, spaces, comm), comm)
 
 
 FLOW_MODELS: dict[str, Callable[..., FlowModel]] = {
     "stokes": stokes_model,
     "unsteady_stokes": stokes_model,
+    "navier_stokes": navier_stokes_model,
 }
 
 

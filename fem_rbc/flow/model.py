@@ -32,6 +32,7 @@ class FlowTraits:
 MODEL_TRAITS: dict[str, FlowTraits] = {
     "stokes": FlowTraits(stationary=True, linear=True),  # eqs. 2.5-2.6
     "unsteady_stokes": FlowTraits(stationary=False, linear=True),  # eqs. 2.7-2.8, scheme 2.40
+    "navier_stokes": FlowTraits(stationary=False, linear=False),  # eqs. 2.1-2.2, Lie 2.29-2.31
 }
 
 

@@ -1,0 +1,126 @@
+"""Navier-Stokes by the Lie splitting of §2.5.2, steps 1-4, as a FlowModel:
+
+    1. projection (2.29):  rho (u^{n+1/6} - u^n)/dt + grad p^{n+1/6} = 0,  div u^{n+1/6} = 0
+    2. forcing (step 2):   the coupling moves the membranes with u^{n+1/6} (2.24-2.25) and spreads
+                           their forces (2.12, 2.21): f^{n+1/6} = f_p + f_B^{n+1/6}
+    3. advection (2.30):   u_t + (u^{n+1/6}.grad) u = 0 over one step (fem_rbc.flow.advection)
+    4. diffusion (2.31):   rho (u^{n+1} - u^{n+2/6})/dt - mu Lap u^{n+1} = f^{n+1/6}
+
+The projection is the saddle-point problem of scheme 2.40 with mu = 0 (velocity mass matrix and
+divergence), the diffusion a vector Helmholtz problem; both have constant coefficients, so both
+are assembled and factorised once (MUMPS LDL^T / Cholesky on the constraint-reduced unknowns of
+fem_rbc.flow.constraints).  A parallel flow (Poiseuille, Couette start-up) is divergence-free and
+not advected, so the splitting then equals non-stationary Stokes (eq. 2.40, alpha = 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from fem_rbc.flow.advection import WaveAdvection
+from fem_rbc.flow.constraints import build_reduction
+from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
+from fem_rbc.flow.spaces import FlowSpaces, make_spaces
+from fem_rbc.flow.stokes import StokesParams, StokesSolver, _petsc_matrix
+from fem_rbc.timing import Timer
+
+
+class Diffusion:
+    """(rho/dt M + mu A) u = rho/dt M u* + f_p + f_B on the free velocity unknowns (2.31)."""
+
+    def __init__(self, base: StokesSolver, params: StokesParams):
+        self.base, self.comm = base, base.comm
+        if self.comm.rank != 0:
+            return
+        m, red = base.mat, base.red
+        self.c = params.rho / params.dt
+        S = params.mu * m["A"] + self.c * m["M"]
+        Kt = base.Kt
+        self.cKtM = (self.c * (Kt @ m["M"])).tocsr()
+        self.const = Kt @ (S @ red.g)
+        fb = np.zeros(base.spaces.n_u)
+        fb[0::2], fb[1::2] = params.body_force
+        self.body = m["M"] @ fb
+        self.S = _petsc_matrix((Kt @ S @ red.K_u).tocsr())
+        self.S.setOption(PETSc.Mat.Option.SPD, True)
+        self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        self.ksp.setOperators(self.S)
+        self.ksp.setType("preonly")
+        self.ksp.getPC().setType("cholesky")
+        self.ksp.getPC().setFactorSolverType("mumps")
+        self.ksp.setUp()
+        self.x, self.b = self.S.createVecs()
+
+    def solve(self, u_star: np.ndarray, load: np.ndarray | None) -> np.ndarray:
+        u = np.empty(self.base.spaces.n_u)
+        if self.comm.rank == 0:
+            f = self.body if load is None else self.body + load
+            self.b.getArray()[:] = self.cKtM @ u_star + self.base.Kt @ f - self.const
+            self.ksp.solve(self.b, self.x)
+            u[:] = self.base.red.K_u @ self.x.getArray() + self.base.red.g
+        if self.comm.size > 1:
+            self.comm.Bcast(u, root=0)
+        return u
+
+
+class LieNavierStokes:
+    """Navier-Stokes (eqs. 2.1-2.2) by the Lie splitting (2.29)-(2.31) as a FlowModel.
+
+    ``cfl``: the c of the advection bound tau <= c h/||U|| (§2.6.1); ``u0``: initial velocity
+    (default rest)."""
+
+    def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
+                 u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD):
+        self.spaces, self.params, self.timer, self.u0 = spaces, params, timer, u0
+        self.dt = params.dt
+        self.traits = FlowTraits(stationary=False, linear=False)
+        proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
+        self.projection = StokesSolver(spaces, proj, comm)
+        self.solver = self.projection  # reduction, lattice maps, set-up timings
+        self.diffusion = Diffusion(self.projection, params)
+        fine = spaces if spaces.element == "p1_iso_p2" else \
+            make_spaces(spaces.grid, "p1_iso_p2", comm)
+        fine_red = build_reduction(fine, params.u_bottom, params.u_top)
+        self.advection = WaveAdvection(fine, fine_red, self.projection.red, cfl, comm)
+        self.q_total = self.q_max = self.steps = 0
+
+    @property
+    def n_unknowns(self) -> int | None:
+        return self.projection.n_ur + self.projection.n_pr if self.projection.comm.rank == 0 \
+            else None
+
+    def initial_state(self, forcing: Forcing | None) -> FlowState:
+        u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
+        return FlowState(0.0, 0, u, np.zeros(self.spaces.n_p))
+
+    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
+        """One Lie step: projection, forcing, advection, diffusion (§2.5.2 steps 1-4)."""
+        with self.timer("projection"):
+            u, p = self.projection.solve(None, state.u)
+        load = None if forcing is None else forcing.load(FlowState(state.t, state.step, u, p))
+        with self.timer("advection"):
+            u = self.advection.advect(u, self.dt)
+        with self.timer("diffusion"):
+            u = self.diffusion.solve(u, load)
+        self._count(self.advection.last_q)
+        return FlowState(state.t + self.dt, state.step + 1, u, p)
+
+    def _count(self, q: int) -> None:
+        self.steps += 1
+        self.q_total += q
+        self.q_max = max(self.q_max, q)
+
+    def status(self) -> dict:
+        """Advection sub-steps (progress line and summary)."""
+        mean = self.q_total / self.steps if self.steps else 0.0
+        return {"Q": self.advection.last_q, "Q_max": self.q_max, "Q_mean": mean}
+
+    def lattice_velocity(self, u: np.ndarray) -> np.ndarray:
+        return self.projection.lattice_velocity(u)
+
+    def lattice_load(self, b_node: np.ndarray) -> np.ndarray:
+        return self.projection.lattice_load(b_node)

@@ -1,0 +1,126 @@
+"""Navier-Stokes by the Lie splitting (§2.5.2) and its wave-like advection (§2.6.1).
+
+* A parallel flow is divergence-free and not advected: cell-free Poiseuille and Couette start-up
+  under the splitting equal non-stationary Stokes (scheme 2.40) step by step.
+* The advection step (2.44)-(2.46) transports a smooth periodic profile by a uniform field with
+  second-order accuracy (the scheme is formally second order; shared/REFERENCE.md) for both
+  elements, stays bounded just inside its CFL edge and blows up past it, where the speed guard
+  stops the run with the last good state kept.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem_rbc import units
+from fem_rbc.coupling import FlowOnly
+from fem_rbc.flow.advection import WaveAdvection
+from fem_rbc.flow.constraints import build_reduction
+from fem_rbc.flow.lie_ns import LieNavierStokes
+from fem_rbc.flow.stokes import StokesModel, StokesParams, StokesSolver
+from fem_rbc.guards import Guards, UnstableError
+from fem_rbc.simulation import SimState, Simulation
+from fem_rbc.timing import Timer
+from tests.conftest import cached_spaces
+
+L, H, MU = 10.0, 5.0, 1.2
+ELEMENTS = ["taylor_hood", "p1_iso_p2"]
+# Taylor-Hood's discrete start-up is not exactly parallel: the P2 solution on the diagonal mesh
+# varies along x by ~1e-6 of u_max (measured 1.2e-6 after one step of the Poiseuille start-up),
+# which the splitting then advects: measured 2.5e-9 (Poiseuille) and 1.5e-7 (Couette, faster
+# near the moving walls) relative.  P1-iso-P2's start-up is exactly parallel: round-off.
+AGREE = {"taylor_hood": 1e-6, "p1_iso_p2": 1e-12}
+
+
+def _drives():
+    f_x = units.poiseuille_body_force(0.02, H, MU)
+    return {"poiseuille": {"body_force": (f_x, 0.0)},
+            "couette": {"u_bottom": -0.01, "u_top": 0.01}}
+
+
+@pytest.mark.parametrize("drive", ["poiseuille", "couette"])
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_parallel_start_up_equals_unsteady_stokes(element, drive):
+    sp_ = cached_spaces(L, H, 32, element)
+    prm = StokesParams(mu=MU, rho=1.0, alpha=1, dt=0.5, **_drives()[drive])
+    stokes = StokesModel(StokesSolver(sp_, prm), Timer())
+    ns = LieNavierStokes(sp_, prm, Timer(), cfl=0.5)
+    a, b = stokes.initial_state(None), ns.initial_state(None)
+    worst = 0.0
+    for _ in range(20):  # t = 10 us, about 1.2 viscous times H^2/(pi^2 nu)
+        a, b = stokes.step(a, None), ns.step(b, None)
+        worst = max(worst, np.abs(a.u - b.u).max() / np.abs(a.u).max())
+    assert worst < AGREE[element], worst
+    assert ns.status()["Q_max"] == 1  # dt |U|/h = 0.5 * 0.02/0.31: one advection sub-step
+
+
+U0 = 1.0
+
+
+def _profile(x, y, t):
+    return np.sin(2 * np.pi * (x - U0 * t) / L) * np.sin(np.pi * y / H) ** 2
+
+
+def _advection(element: str, ppu: int, cfl: float) -> tuple[WaveAdvection, object]:
+    sp_ = cached_spaces(L, H, ppu, element)
+    fine = cached_spaces(L, H, ppu, "p1_iso_p2")
+    return WaveAdvection(fine, build_reduction(fine), build_reduction(sp_), cfl), sp_
+
+
+def _transport(element: str, ppu: int, cfl: float, T: float, n: int) -> float:
+    """Max error of the profile advected by u = (U0, 0) over time T in n calls."""
+    adv, sp_ = _advection(element, ppu, cfl)
+    x, y = sp_.u_nodes[:, 0], sp_.u_nodes[:, 1]
+    phi = np.zeros(sp_.n_u)
+    phi[0::2] = _profile(x, y, 0.0)
+    U = np.zeros(sp_.n_u)
+    U[0::2] = U0
+    for _ in range(n):
+        phi = adv.advect(phi, T / n, U)
+    return float(np.abs(phi[0::2] - _profile(x, y, T)).max())
+
+
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_advection_second_order(element):
+    """Measured (TH): 0.332, 0.098, 0.0254 at 16, 32, 64 points per 10 um: rates 1.76, 1.95."""
+    err = [_transport(element, ppu, 0.5, 10.0, 10) for ppu in (16, 32, 64)]
+    rates = np.log2(np.array(err[:-1]) / np.array(err[1:]))
+    assert 1.6 < rates[0] < 2.4 and 1.8 < rates[1] < 2.3, (err, rates)
+
+
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_advection_cfl_edge(element):
+    """tau U/h = 0.9 stays bounded over 400 steps; 1.2 (past the edge, measured between 0.9 and
+    1.0 for this flow) grows without bound."""
+    h = 10.0 / 16
+    for sigma, bounded in ((0.9, True), (1.2, False)):
+        adv, sp_ = _advection(element, 16, cfl=100.0)  # Q = 1: tau = dt
+        x, y = sp_.u_nodes[:, 0], sp_.u_nodes[:, 1]
+        phi = np.zeros(sp_.n_u)
+        phi[0::2] = _profile(x, y, 0.0)
+        U = np.zeros(sp_.n_u)
+        U[0::2] = U0
+        with np.errstate(all="ignore"):
+            for _ in range(400):
+                phi = adv.advect(phi, sigma * h / U0, U)
+        peak = np.abs(phi).max()
+        assert (peak < 2.0) if bounded else not (peak < 1e3), (sigma, peak)
+
+
+def test_advection_blow_up_stops_the_run():
+    """Past the CFL edge the speed guard stops the run; the last good state is kept."""
+    sp_ = cached_spaces(L, H, 16, "p1_iso_p2")
+    x, y = sp_.u_nodes[:, 0], sp_.u_nodes[:, 1]
+    u0 = np.zeros(sp_.n_u)
+    u0[0::2] = U0 + 0.1 * _profile(x, y, 0.0)  # non-parallel: advection acts
+    prm = StokesParams(mu=1e-6, rho=1.0, alpha=1, dt=1.2 * (10.0 / 16) / U0)
+    ns = LieNavierStokes(sp_, prm, Timer(), cfl=100.0, u0=u0)
+    flow = FlowOnly(ns, None, Timer())
+    sim = Simulation(flow, SimState(ns.initial_state(None), None), 10_000,
+                     Guards(max_speed=100 * U0), H)
+    with pytest.raises(UnstableError) as exc:
+        sim.run([])
+    assert "max_speed" in exc.value.cause
+    assert exc.value.step < 2000  # stopped by the guard, long before inf
+    assert np.abs(sim.state.flow.u).max() <= 100 * U0  # the last accepted state is good
