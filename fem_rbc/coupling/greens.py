@@ -27,24 +27,34 @@ class GreensTable:
     (mod 2)."""
 
     def __init__(self, flow: FlowModel):
-        if not (flow.traits.stationary and flow.traits.linear):
-            raise ValueError("the Green's table needs a stationary linear flow "
-                             "(flow.model: stokes)")
+        """Columns from ``flow.solve`` minus the cell-free flow (stationary Stokes), or from
+        ``flow.response`` (the state-independent velocity change of one step caused by a load:
+        non-stationary Stokes, and the diffusion step 2.31 of the Lie splitting)."""
+        if not flow.traits.constant_viscosity:
+            raise ValueError("the Green's table needs a constant-viscosity flow")
         g = flow.spaces.grid
         nx, ny = g.nx, g.ny
         self.nx, self.ny = nx, ny
         self.T = np.zeros((2, 2, 2, nx, ny + 1, ny + 1))
-        #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
-        self.u_bg = flow.solve(None)[0]
-        u_bg = flow.lattice_velocity(self.u_bg)
+        if flow.traits.stationary:
+            #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
+            self.u_bg = flow.solve(None)[0]
+            u_bg = flow.lattice_velocity(self.u_bg)
+
+            def response(load):
+                return flow.lattice_velocity(flow.solve(load)[0]) - u_bg
+        else:
+            self.u_bg = None
+
+            def response(load):
+                return flow.lattice_velocity(flow.response(load))
         load = np.zeros((nx * (ny + 1), 2))
         for par in (0, 1):
             for cs in (0, 1):
                 for js in range(1, ny):
                     load[:] = 0.0
                     load[js * nx + par, cs] = 1.0
-                    u = flow.lattice_velocity(flow.solve(flow.lattice_load(load))[0])
-                    resp = (u - u_bg).reshape(ny + 1, nx, 2)  # [j_tgt, i_tgt, c_tgt]
+                    resp = response(flow.lattice_load(load)).reshape(ny + 1, nx, 2)
                     resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
                     self.T[par, cs, :, :, js, :] = resp.transpose(2, 1, 0)
 

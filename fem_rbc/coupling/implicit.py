@@ -1,13 +1,19 @@
-"""The linearly implicit (Rosenbrock-Euler) IB coupling for stationary Stokes flow.
+"""The linearly implicit (Rosenbrock-Euler) IB coupling on a lattice Green's table.
 
 With the mobility of the Green's table (fem_rbc.coupling.greens), U(X) = J u_bg + M(X) F(X),
 and the membrane forces linearised about X^n (K = dF/dX, eq. 2.12 differentiated):
 
     (I - dt M(X^n) K(X^n)) (X^{n+1} - X^n) = dt (J(X^n) u_bg + M(X^n) F(X^n)).
 
-This removes the stiff stretch/area time-step limit of the explicit scheme (eq. 2.25) and needs
-no FE solve per step; the fluid field is recomputed only when it is written (``refresh``).  It
-requires a stationary, linear, constant-viscosity flow: the table is A^-1 of one operator.
+This removes the stiff stretch/area time-step limit of the explicit scheme (eq. 2.25).  For
+stationary Stokes it needs no FE solve per step (the fluid field is recomputed only when it is
+written, ``refresh``).  For a non-stationary model (unsteady Stokes 2.40, the Lie splitting
+2.29-2.31) the velocity at the end of a step is affine in the IB load, u^{n+1} = u_bg^{n+1} + R F
+with R state-independent (flow.response: the step's operator is constant), so the same table
+gives M = J R S; a step then costs the cell-free flow step (u_bg^{n+1}; the markers move with
+its flow.marker_velocity — the end velocity for Stokes, its projection 2.29 for the Lie
+splitting, i.e. what the next explicit step would use) and the flow step with the force at
+X^{n+1}.  It requires constant viscosity: the table is the response of one operator.
 """
 
 from __future__ import annotations
@@ -34,10 +40,10 @@ def block_product(M: np.ndarray, blocks: list[np.ndarray]) -> np.ndarray:
 
 
 class GreensImplicit:
-    """Linearly implicit coupling on the lattice Green's table (stationary Stokes only)."""
+    """Linearly implicit coupling on the lattice Green's table (any constant-viscosity flow)."""
 
     name = "implicit"
-    requires = Requirements(stationary=True, linear=True, constant_viscosity=True)
+    requires = Requirements(constant_viscosity=True)
 
     def __init__(self, flow: FlowModel, transfer: Transfer, timer: Timer):
         self.flow, self.transfer, self.timer = flow, transfer, timer
@@ -49,13 +55,18 @@ class GreensImplicit:
 
     def step(self, state: FlowState, bodies: BodySet) -> tuple[FlowState, BodySet]:
         dt = self.flow.dt
-        moved = bodies.moved(self.velocity(bodies), dt)
-        return FlowState(state.t + dt, state.step + 1, state.u, state.p), moved
+        if self.flow.traits.stationary:
+            moved = bodies.moved(self.velocity(bodies, self.greens.u_bg), dt)
+            return FlowState(state.t + dt, state.step + 1, state.u, state.p), moved
+        u_bg = self.flow.marker_velocity(self.flow.step(state, None).u)  # no IB load
+        moved = bodies.moved(self.velocity(bodies, u_bg), dt)
+        return self.flow.step(state, BodyForcing(self.transfer, moved, self.timer)), moved
 
-    def velocity(self, bodies: BodySet) -> np.ndarray:
-        """The mean velocity (X^{n+1} - X^n)/dt of the linearly implicit step, (M, 2)."""
+    def velocity(self, bodies: BodySet, u_bg: np.ndarray) -> np.ndarray:
+        """The mean velocity (X^{n+1} - X^n)/dt of the linearly implicit step, (M, 2), for the
+        cell-free velocity u_bg (full vector)."""
         X, tm = bodies.markers, self.timer
-        U_bg = self.transfer.interpolate(X, self.greens.u_bg).ravel()
+        U_bg = self.transfer.interpolate(X, u_bg).ravel()
         with tm("mobility"):
             M = self.greens.mobility(self.transfer.weights(X))
         with tm("membrane"):
@@ -67,7 +78,10 @@ class GreensImplicit:
         return U.reshape(-1, 2)
 
     def refresh(self, state: FlowState, bodies: BodySet) -> FlowState:
-        """The fluid field of the current bodies (for output): one solve."""
+        """The fluid field of the current bodies (for output): one solve (stationary Stokes;
+        a non-stationary state carries its field)."""
+        if not self.flow.traits.stationary:
+            return state
         load = BodyForcing(self.transfer, bodies, self.timer).load(state)
         with self.timer("solve"):
             u, p = self.flow.solve(load, None)

@@ -55,6 +55,17 @@ class Diffusion:
         self.ksp.setUp()
         self.x, self.b = self.S.createVecs()
 
+    def solve_load(self, load: np.ndarray) -> np.ndarray:
+        """The velocity of a load alone (u* = 0, walls at rest, no body force)."""
+        u = np.empty(self.base.spaces.n_u)
+        if self.comm.rank == 0:
+            self.b.getArray()[:] = self.base.Kt @ load
+            self.ksp.solve(self.b, self.x)
+            u[:] = self.base.red.K_u @ self.x.getArray()
+        if self.comm.size > 1:
+            self.comm.Bcast(u, root=0)
+        return u
+
     def solve(self, u_star: np.ndarray, load: np.ndarray | None) -> np.ndarray:
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
@@ -113,6 +124,17 @@ class LieNavierStokes:
         self.steps += 1
         self.q_total += q
         self.q_max = max(self.q_max, q)
+
+    def response(self, load: np.ndarray) -> np.ndarray:
+        """What a load adds to the velocity that moves the markers after the step (the next
+        projection of its end velocity, step 2 of §2.5.2): only the diffusion step (2.31) sees
+        the IB force, so it is linear and state-independent, P D^-1 S."""
+        return self.projection.solve_load(None, self.diffusion.solve_load(load))
+
+    def marker_velocity(self, u: np.ndarray) -> np.ndarray:
+        """u^{n+1+1/6}: the projection (2.29) of the end velocity, which moves the markers."""
+        with self.timer("projection"):
+            return self.projection.solve(None, u)[0]
 
     def status(self) -> dict:
         """Advection sub-steps (progress line and summary)."""

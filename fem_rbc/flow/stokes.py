@@ -203,6 +203,23 @@ class StokesSolver:
             self.comm.Bcast(p, root=0)
         return u, p
 
+    def solve_load(self, f_load: np.ndarray | None, u_prev: np.ndarray | None = None
+                   ) -> np.ndarray:
+        """The linear part of scheme 2.40: the velocity of a load (and of u_prev's mass term)
+        alone, with no body force and the walls at rest."""
+        u = np.empty(self.spaces.n_u)
+        if self.comm.rank == 0:
+            b = self.b.getArray()
+            b[: self.n_ur] = 0.0 if f_load is None else self.Kt @ f_load
+            if self.c_mass and u_prev is not None:
+                b[: self.n_ur] += self.c_mass * (self.KtM @ u_prev)
+            b[self.n_ur:] = 0.0
+            self.ksp.solve(self.b, self.x)
+            u[:] = self.red.K_u @ self.x.getArray()[: self.n_ur]
+        if self.comm.size > 1:
+            self.comm.Bcast(u, root=0)
+        return u
+
     def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
         """(n_nodes, 2) velocity at the lattice nodes (node = j*nx + i) from a full vector."""
         return u_full[self.red.lattice_dof]
@@ -239,6 +256,14 @@ class StokesModel:
     def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
         return self.solver.solve(load, u_prev)
+
+    def response(self, load: np.ndarray) -> np.ndarray:
+        """The velocity a load adds to the end of a step (linear, state-independent)."""
+        return self.solver.solve_load(load)
+
+    def marker_velocity(self, u: np.ndarray) -> np.ndarray:
+        """The velocity that moves the markers after a step ending with u (u itself)."""
+        return u
 
     def initial_state(self, forcing: Forcing | None) -> FlowState:
         """u^0: the flow of the initial forcing (stationary), or ``u0``/rest."""
