@@ -16,6 +16,7 @@ exactly the uniform refinement of T_2h, which P1-iso-P2 needs.
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import numpy as np
@@ -63,7 +64,7 @@ def _generate_msh(grid: ChannelGrid, refined: bool, path: Path) -> None:
         gmsh.model.addPhysicalGroup(1, [c], t)
     gmsh.model.mesh.generate(2)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.msh")
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.msh")  # concurrent runs: own tmp
     gmsh.write(str(tmp))
     tmp.replace(path)
     gmsh.finalize()
