@@ -98,6 +98,7 @@ class LieNavierStokes:
         fine_red = build_reduction(fine, params.u_bottom, params.u_top)
         self.advection = WaveAdvection(fine, fine_red, self.projection.red, cfl, comm)
         self.q_total = self.q_max = self.steps = 0
+        self._last: tuple | None = None
 
     @property
     def n_unknowns(self) -> int | None:
@@ -110,15 +111,25 @@ class LieNavierStokes:
 
     def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
         """One Lie step: projection, forcing, advection, diffusion (§2.5.2 steps 1-4)."""
+        projected, advected = self._project_advect(state)
+        load = None if forcing is None else forcing.load(projected)
+        with self.timer("diffusion"):
+            u = self.diffusion.solve(advected, load)
+        return FlowState(state.t + self.dt, state.step + 1, u, projected.p)
+
+    def _project_advect(self, state: FlowState) -> tuple[FlowState, np.ndarray]:
+        """Steps 1 and 3, which do not see the IB force: a second step from the same state
+        (the implicit coupling's cell-free and forced steps) reuses them."""
+        if self._last is not None and self._last[0] is state:
+            return self._last[1], self._last[2]
         with self.timer("projection"):
             u, p = self.projection.solve(None, state.u)
-        load = None if forcing is None else forcing.load(FlowState(state.t, state.step, u, p))
         with self.timer("advection"):
-            u = self.advection.advect(u, self.dt)
-        with self.timer("diffusion"):
-            u = self.diffusion.solve(u, load)
+            advected = self.advection.advect(u, self.dt)
         self._count(self.advection.last_q)
-        return FlowState(state.t + self.dt, state.step + 1, u, p)
+        projected = FlowState(state.t, state.step, u, p)
+        self._last = (state, projected, advected)
+        return projected, advected
 
     def _count(self, q: int) -> None:
         self.steps += 1
