@@ -24,6 +24,7 @@ import json
 import os
 import platform
 import sys
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -59,7 +60,7 @@ def spectral_radius(M: np.ndarray, K: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(R.T @ M @ R).max())
 
 
-def measure(ppu: int, element: str, kernels=KERNELS):
+def measure(ppu: int, element: str, kernels: tuple[str, ...] = KERNELS) -> Iterator[dict]:
     from fem_rbc.flow.spaces import make_spaces
     from fem_rbc.flow.stokes import StokesParams, StokesSolver
     from fem_rbc.ib import lattice as ibl
@@ -146,7 +147,7 @@ def _estimate(r: dict) -> float:
              tuple(r["multiples"]), r["kernel"]))
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--ppu", type=int, nargs="+", default=sorted(CHANNELS))
     ap.add_argument("--elements", nargs="+", default=["taylor_hood", "p1_iso_p2"])

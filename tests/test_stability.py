@@ -10,7 +10,10 @@ estimate the stiff cells run smoothly, at 1.6x a guard stops the run.
 from __future__ import annotations
 
 import csv
+import importlib.util
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +22,8 @@ from fem_rbc import config, scene, stability
 from fem_rbc.membrane import model
 
 MU, H = 1.2, 0.25  # plasma viscosity (code units), 40 points per 10 um
+ROOT = Path(__file__).resolve().parent.parent
+CALIBRATION = ROOT / "benchmarks" / "results" / "stability_model.jsonl"
 
 
 def small_case(dt_us: float, n_steps: int, k_b: float = 1.0, k_s: float = 1.0,
@@ -98,6 +103,40 @@ def test_area_mode_of_a_regular_polygon():
     lam = k_s * n * (p.l0 * math.cos(math.pi / n)) ** 2 / p.s_e**2
     assert stability.explicit_dt_estimate(X, p, MU, H) == pytest.approx(2 / (m_area * lam),
                                                                         rel=1e-6)
+
+
+def calibration_script():
+    spec = importlib.util.spec_from_file_location("stability_model",
+                                                  ROOT / "benchmarks" / "stability_model.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    lines = [json.loads(s) for s in CALIBRATION.read_text().splitlines() if s.strip()]
+    return mod, [r for line in lines for r in mod._expand(line)]
+
+
+def test_constants_are_the_fit_of_the_recorded_exact_spectra():
+    """MOBILITY is the least-squares fit of the exact FE limits 2/rho(J A^-1 S (-K)) recorded
+    by benchmarks/stability_model.py (Green's table, 2 elements x 4 grids x 5 kernels x 12
+    positions), to the 3 digits it is written with."""
+    mod, rows = calibration_script()
+    for (element, kernel), consts in stability.MOBILITY.items():
+        sel = [r for r in rows if (r["element"], r["kernel"]) == (element, kernel)]
+        assert len(sel) == 144
+        assert mod.fit_constants(sel) == pytest.approx(consts, rel=5e-3)
+
+
+def test_estimate_against_the_exact_linear_limit():
+    """peskin4 + Taylor-Hood at 40 points per 10 um, 4 orientations x 3 positions: the estimate
+    is within 10 % of the exact 2/rho(M (-K)) at 1 k_b and 100 k_b, within 50 % at 100 k_s
+    (the area leak depends on where the membrane crosses the 2h pressure mesh)."""
+    mod, rows = calibration_script()
+    sel = [r for r in rows if (r["element"], r["kernel"], r["points_per_10um"]) ==
+           ("taylor_hood", "peskin4", 40)]
+    assert len(sel) == 36
+    for r in sel:
+        ratio = mod._estimate(r) / r["dt_lin_us"]
+        tol = 0.5 if r["multiples"][2] > 1 else 0.1
+        assert ratio == pytest.approx(1.0, abs=tol), r
 
 
 def test_case_estimate_uses_the_case_grid_kernel_and_cells():
