@@ -29,42 +29,55 @@ The model of M
 (``s`` the enclosed area of eq. 2.11, so ``g`` is the area mode, a uniform normal displacement)
 with two scalar mobilities measured on the exact FE mobility (``benchmarks/stability_model.py``
 computes ``rho(M (-K))`` with the Green's table of :mod:`fem_rbc.ib.mobility` for 2 elements,
-4 grids, 5 kernels, 4 orientations and 3 sub-grid positions of the §3.1 cell):
+4 grids, 5 kernels, 4 orientations and 3 sub-grid positions of the §3.1 cell; the ``fe``
+transfer, spreading with the velocity basis functions, is calibrated like the kernels, on its
+own weights):
 
 * ``m_grid = c_grid (l0/h)^a_grid / mu``: the mobility of the stiffest membrane modes.  Those
   are node-scale zigzags (tangential for stretching, normal for bending) filtered by the kernel:
   modes shorter than the kernel's support (4h for peskin4) are averaged away, so the mode that
   limits dt lives at the kernel scale and its mobility is a grid-scale mobility ``~ 1/mu``
-  times a function of the only other length, ``l0/h``.  Using one scalar for all modes is the
-  approximation: it over-weights node-scale bending zigzags that the kernel filters (safe side).
-  Measured: with 100 k_b the exact limit is unchanged at 32-40 points per 10 um and 9 % lower
-  at 80; rho(-K) rises by 3 %.
+  times a function of the only other length ratio, ``l0/h`` (a power law fits it).  One scalar
+  for all these modes is the approximation: the kernel filters bending and stretching zigzags
+  differently.  At 1 k_b the stretching zigzag (rho(-K) = 4 k_l cos^2(pi/N) / l0^2 on a
+  regular polygon) sets the limit, bending being k_b/k_l = 1 % of it, so dt ~ 1/k_l; the model
+  gives dt ~ 1/k_b once bending dominates rho(-K), above about 100 k_b (not checked there: the
+  s* = 0.7 reference shape cannot be generated at 300 k_b).  Measured (exact spectra): 100 k_b
+  leaves the limit unchanged within 2 % at 32-40 points per 10 um and lowers it 6-9 % at 80,
+  where the model lowers it by 3 % (the rise of rho(-K)).
 * ``m_area = kappa h / (mu l0)``: the mobility of the area mode.  Exactly divergence-free flow
   cannot change the enclosed area, so this mode would be immobile; in the discrete coupling the
   interpolated velocity leaks (the Taylor-Hood velocity is only weakly divergence-free and the
   kernels smear it), with a leak flux per unit membrane length ``~ kappa h p / mu`` for a
-  pressure jump ``p``, i.e. ``g.M.g ~ kappa h / (mu l0)`` (measured constant in h to 10 % at a
-  given orientation).  This mode limits dt once ``k_s`` is about 20x the dissertation's value:
-  with 100 k_s the exact limit is 5.4x smaller at 40 points per 10 um (the area term explains
-  99.7 % of it), a drop that the spectral radius of ``-K`` alone (3.7x) would misjudge.
+  pressure jump ``p``, i.e. ``g.M.g ~ kappa h / (mu l0)`` (constant in h to 10 % at a given
+  orientation, measured at 32-80 points per 10 um).  This mode limits dt once ``k_s`` is about
+  15-20x the dissertation's value at 40 points per 10 um (more on finer grids, where the leak is
+  smaller): with 100 k_s the exact limit is 5.4x smaller at 40 points (the area term accounts
+  for 99.7 % of rho), a drop that rho(-K) alone (3.7x) misjudges.
 
-Why not the alternatives: the spectral radius of ``-K`` times one grid mobility (the area mode
-would get the zigzag mobility, 1.5x too small at h = 0.25 um, and the opposite at other grids);
-a spectral (FFT) Stokes model of ``J A^-1 S`` in a periodic box (measured: its ratio to the FE
-mobility wanders from 1.3 to 1.75 with h and orientation for peskin4, 1.6 to 3.2 for roma3, and
-it still gives the area mode no mobility at all).
+Why not the alternatives: the spectral radius of ``-K`` times one grid mobility gives the area
+mode the zigzag mobility (1.5x too small at h = 0.25 um, 2x too large at h = 0.125 um); a
+spectral (FFT) Stokes model of ``J A^-1 S`` in a periodic box wanders from 1.3 to 1.75 times
+the FE mobility with h and orientation for peskin4 (1.6 to 3.2 for roma3) and gives the area
+mode no mobility at all.
 
-The constants are least-squares fits over the orientations and positions, whose scatter (the
-position of the membrane relative to the 2h pressure mesh) is about +-10 % (peskin4, cosine4,
-roma3) and up to +-25 % for hat2 and fe; ``kappa`` scatters by about +-30 %.  Scaling holds in
-the calibrated range ``l0/h`` = 0.74 .. 1.85 (N = 76, R0 = 2.8 um at 32 .. 80 points per 10 um).
+Accuracy (``benchmarks/stability_model.py --fit``, estimate / exact ``2 / rho(M (-K))`` over 4
+grids x 4 orientations x 3 sub-grid positions): Taylor-Hood with peskin4 or cosine4 0.91-1.08
+at 1 k_b and 0.89-1.10 at 100 k_b, roma3 0.85-1.14, hat2 and fe 0.77-1.40; P1-iso-P2 similar
+(0.90-1.11 for peskin4).  With 100 k_s, where the area leak rules, 0.75-1.49 (peskin4) and up to
+0.56-2.1 for the other kernels: the leak depends on where the membrane crosses the 2h pressure
+mesh (aligned with the grid lines it is up to 1.5x the mean).  The constants are least-squares
+fits (geometric means), not bounds; the calibrated range is ``l0/h`` = 0.74 .. 1.85 (N = 76,
+R0 = 2.8 um at 32 .. 80 points per 10 um).  Checked against the time stepper by
+``benchmarks/stability.py`` (results in ``benchmarks/results/stability.jsonl``).
 
 What it is not: the largest dt for which no guard fires.  Between ``dt_lin`` and about 1.25
-``dt_lin`` the explicit run flutters (the flip mode saturates at 5-20 % spring strain, below the
-default guard of 50 %; ``benchmarks/stability.py`` measures both limits).  It is derived for
-``flow.model: stokes``; with ``unsteady_stokes`` the fluid's inertia lowers the one-step mobility
-and the estimate is on the safe side (not measured).  Cells are treated one at a time (their
-mutual mobility is ignored).  Walls are ignored (the limiting modes are grid-scale).
+``dt_lin`` the explicit run flutters (the flip mode grows and saturates at 5-20 % spring
+strain, below the default guard of 50 %); ``benchmarks/stability.py`` bisects both limits.  It
+is derived for ``flow.model: stokes``; with ``unsteady_stokes`` the fluid's inertia changes the
+one-step response at the grid scale (``rho h^2 / mu`` = 0.05 us at h = 0.25 um) and it has not
+been measured.  Cells are treated one at a time (their mutual mobility is ignored) and walls are
+ignored (the limiting modes are grid-scale).
 """
 
 from __future__ import annotations
