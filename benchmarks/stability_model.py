@@ -1,6 +1,6 @@
 """Calibration data for fem_rbc.stability: the exact linearised explicit-Euler limit of the FE
 coupling, 2 / rho(M K), with M = J A^-1 S the lattice mobility of the stationary Stokes operator
-(fem_rbc.ib.mobility.GreensTable, exact, no time stepping) and K = dF/dX (eq. 2.12).
+(fem_rbc.coupling.greens.GreensTable, exact, no time stepping) and K = dF/dX (eq. 2.12).
 
 For each element, grid, kernel, cell orientation and sub-grid position it records
 
@@ -61,15 +61,16 @@ def spectral_radius(M: np.ndarray, K: np.ndarray) -> float:
 
 
 def measure(ppu: int, element: str, kernels: tuple[str, ...] = KERNELS) -> Iterator[dict]:
+    from fem_rbc.coupling.greens import GreensTable
     from fem_rbc.flow.spaces import make_spaces
-    from fem_rbc.flow.stokes import StokesParams, StokesSolver
+    from fem_rbc.flow.stokes import StokesModel, StokesParams, StokesSolver
     from fem_rbc.ib import lattice as ibl
     from fem_rbc.ib.fe_transfer import fe_weights
-    from fem_rbc.ib.mobility import GreensTable
+    from fem_rbc.timing import Timer
 
     mu = 1.2
     spaces = make_spaces(scene.grid_of(case(ppu, element, 0.0, (0, 0), STIFFNESS[0])), element)
-    table = GreensTable(StokesSolver(spaces, StokesParams(mu=mu)))
+    table = GreensTable(StokesModel(StokesSolver(spaces, StokesParams(mu=mu)), Timer()))
     g = spaces.grid
     lat = ibl.Lattice(g.h, g.nx, g.ny)
     meta = {"machine": f"{platform.machine()} {os.cpu_count()} cpu",

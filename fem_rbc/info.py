@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fem_rbc import config as cfgmod
 from fem_rbc import scene
-from fem_rbc.run import stable_dt_estimate
+from fem_rbc.stability import explicit_dt_for_case
 
 
 def case_info(cfg: cfgmod.CaseConfig) -> dict:
@@ -25,7 +25,7 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
         "steps": ph.n_steps,
     }
     if cfg.cells:
-        est = stable_dt_estimate(cfg)
+        est = explicit_dt_for_case(cfg)
         info["stability"] = {"scheme": cfg.ib.scheme, "explicit_max_dt_us": est,
                              "dt_us": ph.dt, "dt_over_explicit_limit": ph.dt / est,
                              "binding": cfg.ib.scheme != "implicit",

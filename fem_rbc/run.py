@@ -37,6 +37,7 @@ from fem_rbc.io.progress import Progress
 from fem_rbc.io.run_folder import CsvSeries, RunFolder
 from fem_rbc.membrane import diagnostics as dg
 from fem_rbc.simulation import SimState, Simulation
+from fem_rbc.stability import explicit_dt_for_case
 from fem_rbc.timing import Timer
 
 CELL_COLUMNS = out.CELL_COLUMNS
@@ -197,10 +198,9 @@ class Loop:
         if self.cfg.ib.scheme == "implicit":
             return (f"dt = {ph.dt:.3g} us moves the membrane by {ph.dt * ph.shear_rate:.3g} "
                     "strain per step; reduce time.dt_ms")
-        return (f"dt = {ph.dt:.3g} us is above the explicit coupling limit (measured "
-                f"~{stable_dt_estimate(self.cfg):.3g} us for this membrane and grid, "
-                "benchmarks/results/stability.jsonl); reduce time.dt_ms or use "
-                "ib.scheme: implicit")
+        return (f"dt = {ph.dt:.3g} us is above the explicit coupling's linear limit "
+                f"~{explicit_dt_for_case(self.cfg):.3g} us for this membrane and grid "
+                "(fem_rbc.stability); reduce time.dt_ms or use ib.scheme: implicit")
 
     def results(self, status: str, message: str, wall0: float) -> dict:
         """The summary figures of the finished (or stopped) run."""
@@ -258,17 +258,3 @@ def flow_summary(cfg, ph: scene.Physics, spaces, flow: FlowState) -> dict:
     return {"u_max": float(np.abs(ux).max()), "u_max_exact": u_exact, "flow_rate": q,
             "flow_rate_exact": q_exact, "units": "um, us, pg (velocity um/us = m/s)",
             "u_max_cm_s": float(np.abs(ux).max()) * 100, "channel_um": [L, H]}
-
-
-def stable_dt_estimate(cfg) -> float:
-    """Explicit-coupling (euler) step limit [us], from the bisection in benchmarks/stability.py.
-
-    Measured for the §3.1 shear cell (k_l = 50, k_s = 1e4 code units, mu = 1.2) with peskin4:
-    0.0387 us at h = 0.25 um and 0.0224 us at h = 0.125 um, i.e. dt_max ~ h^0.79; roma3 gives
-    0.53x.  Scaled linearly with mu and 1/k_l.  The implicit scheme has no such limit.
-    """
-    h = 10.0 / cfg.channel.points_per_10um
-    mu = cfg.fluid.viscosity_g_cm_s * 100
-    k_l = max((c.k_l_multiple for c in cfg.cells), default=1.0)
-    kernel = {"roma3": 0.53}.get(cfg.ib.kernel, 1.0)
-    return 0.0387 * (h / 0.25) ** 0.79 * (mu / 1.2) / k_l * kernel

@@ -246,8 +246,9 @@ def test_out_of_range_message_names_key_and_range():
         "channel.points_per_10um: 401 is out of range; expected a number in [4, 400]"
     assert _message({"cells": [{"s_star": 1.2}]}) == \
         "cells[0].s_star: 1.2 is out of range; expected a number in (0, 1]"
-    assert _message({"flow": {"model": "navier_stokes"}}) == \
-        "flow.model: 'navier_stokes' is not allowed; expected one of stokes, unsteady_stokes"
+    assert _message({"flow": {"model": "lattice_boltzmann"}}) == \
+        "flow.model: 'lattice_boltzmann' is not allowed; expected one of stokes, " \
+        "unsteady_stokes, navier_stokes"
 
 
 @pytest.mark.parametrize("prefix, name, meta, typ", _numeric_fields())

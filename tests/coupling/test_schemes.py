@@ -161,10 +161,10 @@ def unsteady_angles():
     """20 us of tank-treading: explicit Euler at 0.02 us (just inside its limit, 0.039 us at 40
     points), the implicit coupling at 25x and 100x that step."""
     out = {}
-    for model in ("unsteady_stokes", "navier_stokes"):
-        out[model, "euler", 0.02] = _unsteady_run(model, "euler", 0.02, 1000)
-        out[model, "implicit", 2.0] = _unsteady_run(model, "implicit", 2.0, 10)
-        out[model, "implicit", 0.5] = _unsteady_run(model, "implicit", 0.5, 40)
+    for name in ("unsteady_stokes", "navier_stokes"):
+        out[name, "euler", 0.02] = _unsteady_run(name, "euler", 0.02, 1000)
+        out[name, "implicit", 2.0] = _unsteady_run(name, "implicit", 2.0, 10)
+        out[name, "implicit", 0.5] = _unsteady_run(name, "implicit", 0.5, 40)
     return out
 
 
