@@ -95,6 +95,8 @@ __all__ = [
     "dissertation_membrane_constants",
     "dissertation_cases",
     "bending_modulus",
+    "stretch_modulus",
+    "continuum_multiples",
     "reynolds",
     "capillary",
     "confinement",
@@ -203,6 +205,26 @@ def dissertation_membrane_constants(k_b_multiple: float = 1.0) -> MembraneConsta
 def bending_modulus(k_b: Value, l0: Value) -> Value:
     """Continuum bending modulus ``B = k_b l0 / 4`` of the discrete energy (2.10)."""
     return k_b * l0 / 4.0
+
+
+def stretch_modulus(k_l: Value, l0: Value) -> Value:
+    """Continuum stretch modulus ``k_l / l0`` of the discrete energy (2.9): a uniform strain
+    ``eps`` costs ``k_l eps^2 / 2`` per spring, ``(k_l / l0) eps^2 / 2`` per unit length."""
+    return k_l / l0
+
+
+def continuum_multiples(n_nodes: int, n_ref: int = N_DISSERTATION) -> tuple[float, float]:
+    """``(k_b_multiple, k_l_multiple)`` that keep a ring of ``n_nodes`` at the continuum moduli
+    of one with ``n_ref`` nodes (same radius ``r0``): the bending modulus ``B = k_b l0 / 4``
+    (:func:`bending_modulus`, hence Ca) and the stretch modulus ``k_l / l0``
+    (:func:`stretch_modulus`), eqs. (2.9)-(2.10), with ``l0 = 2 r0 sin(pi / N)``.
+
+    Exactly ``(l0_ref / l0, l0 / l0_ref)``, i.e. about ``(N / n_ref, n_ref / N)`` (within 0.07 %
+    for ``N = 38``, ``n_ref = 76``). ``k_s`` needs no
+    multiple: the area penalty (2.11) does not depend on ``N``.
+    """
+    ratio = float(np.sin(np.pi / n_ref) / np.sin(np.pi / n_nodes))  # l0_ref / l0, r0 cancels
+    return ratio, 1.0 / ratio
 
 
 def reynolds(rho: Value, U: Value, H: Value, mu: Value) -> Value:

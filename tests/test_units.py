@@ -125,3 +125,23 @@ def test_flow_helpers() -> None:
 def test_unknown_quantity() -> None:
     with pytest.raises(ValueError):
         u.si_factor("furlongs")
+
+
+@pytest.mark.parametrize("n", [38, 76, 114, 152, 300])
+def test_continuum_multiples_keep_the_moduli(n: int) -> None:
+    """B = k_b l0 / 4 and k_l / l0 (eqs. 2.9-2.10) of an n-node ring with the multiples equal
+    those of the dissertation's 76-node ring, l0 = 2 R0 sin(pi/N) computed here independently.
+    rel 1e-14: a handful of roundings."""
+    kbm, klm = u.continuum_multiples(n)
+    k = u.dissertation_membrane_constants(kbm)
+    r0 = 2.8
+    l0 = 2 * r0 * np.sin(np.pi / n)
+    l0_76 = 2 * r0 * np.sin(np.pi / 76)
+    assert u.bending_modulus(k.k_b, l0) == pytest.approx(0.5 * l0_76 / 4, rel=1e-14)
+    assert u.stretch_modulus(k.k_l * klm, l0) == pytest.approx(50.0 / l0_76, rel=1e-14)
+    # Ca of the shear case of §3.1 (0.4553) does not change with N
+    B = u.bending_modulus(k.k_b, l0)
+    assert u.capillary(1.2, 5e-4, r0, B) == pytest.approx(0.4553, abs=5e-5)
+    # close to the simple N/76 and 76/N of l0 ~ 2 pi R0 / N (sin x ~ x: rel. error < x^2/6)
+    assert kbm == pytest.approx(n / 76, rel=(np.pi / 38) ** 2 / 6)
+    assert klm == pytest.approx(76 / n, rel=(np.pi / 38) ** 2 / 6)
