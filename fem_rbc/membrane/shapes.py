@@ -19,10 +19,12 @@ What this module does (equivalent, faster):
   along x with the first target area and the initial perimeter (a two-fold perturbation that
   puts the iteration on the buckled branch, long axis along x), and lower ``s_e`` gradually
   (continuation in ``s_e``, steps of at most 0.02 in ``s*``), solving each step to a force
-  residual of 1e-11 ``k_b / R0`` (times ``(N/76)^2``, the force scale); Newton displacements are
-  capped at 0.2 ``l0`` per node so that the iteration stays on its branch. Two-fold symmetry
-  about both axes is preserved by the iteration and imposed exactly after each solve by
-  averaging with the mirror images (the y mirror for even ``N``). At low ``s*`` the flat sides of
+  residual of 1e-13 ``max(k_l, k_b) / R0`` (times ``(N/76)^2``; see *Tolerance* below); Newton
+  displacements are capped at 0.2 ``l0`` per node so that the iteration stays on its branch.
+  Two-fold symmetry about both axes is preserved by the iteration and imposed exactly after each
+  solve by averaging with the mirror images (the y mirror for even ``N``); if that average is no
+  longer within the tolerance (stiff springs), a last Newton solve at the final ``s_e`` polishes
+  it (symmetric to round-off then). At low ``s*`` the flat sides of
   the elongated shape invert: ``s* = 0.481`` is biconcave (negative turning angles at the two
   dimples), ``s* = 0.9`` convex; the first concave nodes appear near ``s* = 0.8``. One shape of
   76 nodes takes 0.1-1 s (``s*`` = 0.9 .. 0.481).
@@ -49,6 +51,20 @@ What this module does (equivalent, faster):
   is force-free.
 * ``R0`` only scales the result (all three energies are scale-free), so shapes are generated for
   ``R0 = 1`` and scaled.
+* Tolerance. The residual must be small against the force that the flow exerts, which does not
+  depend on the spring constants, so it is set relative to the stiffest of the membrane's force
+  scales, ``max(k_l, k_b) / R0``, not to ``k_b / R0`` alone: with ``k_b`` scaled by 0.1 .. 100
+  at fixed ``k_l`` (the dissertation's "0.1 k_b" .. "100 k_b") a ``k_b``-relative tolerance is
+  1000 times looser at 100 k_b than at 0.1 k_b, and at 0.1 k_b (``k_l/k_b = 1000``) it lies
+  below the round-off floor of the stretch force. The factor ``(N/76)^2`` follows that floor
+  (a position round-off ``eps |X|`` costs a force ``~ k_l eps |X| / l0^2``). For the
+  dissertation's ratios (``k_l/k_b = 100``) this is the 1e-11 ``k_b / R0`` of ``SHAPES_VERSION``
+  2, and those shapes are unchanged bit for bit (compared for ``s*`` = 0.481, 0.6, 0.7, 0.8,
+  0.9, 0.99 at ``N`` = 38, 76, 152) except ``N = 38, s* = 0.9``, which the polish moves by
+  7e-15 ``R0``. In code units (``k_l = 50``, ``R0 = 2.8``) the
+  tolerance is 1.8e-12, i.e. 4.6e-9 of the viscous force on one node in the 500/s shear of §3.1
+  (``mu G R0 l0 = 3.9e-4`` at ``N = 76``); the iteration usually ends well below it, at the
+  round-off floor of the shape centred at the origin (1e-9 .. 4e-9 of that scale).
 
 Shapes are cached in memory and on disk as ``.npy`` under ``$FEM_RBC_CACHE/shapes`` (default
 ``~/.cache/fem_rbc/shapes``), keyed by ``(s*, N, k_l/k_b, k_s/k_b, SHAPES_VERSION)``.
@@ -84,20 +100,22 @@ __all__ = [
     "reference_shape",
     "reference_params",
     "generate_shape",
+    "newton_tolerance",
     "shape_cache_dir",
     "place",
     "place_many",
 ]
 
-#: bump when the generation algorithm changes (invalidates the disk cache)
-SHAPES_VERSION = "2"
+#: bump when the generation algorithm changes (invalidates the disk cache); 3: tolerance
+#: relative to max(k_l, k_b) instead of k_b, and a polish after the last symmetrisation
+SHAPES_VERSION = "3"
 #: stiffness ratios of the dissertation (§3.1: k_b = 5e-10, k_l = 5e-8, k_s = 1e-5)
 K_L_OVER_K_B = 100.0
 K_S_OVER_K_B = 2.0e4
 
 _S_STAR_ONE_TOL = 1e-12
 _MAX_DS = 0.02
-_FORCE_TOL = 1e-11  # max |F| at R0 = 1, k_b = 1, N = 76 (scaled with N^2: the force scale)
+_FORCE_TOL = 1e-11  # max |F| at R0 = 1, k_b = 1, k_l = 100, N = 76 (1e-13 max(k_l, k_b) / R0)
 _MAX_STEP = 0.2  # largest Newton displacement of a node, in units of l0
 _MAX_NEWTON = 200
 
@@ -159,6 +177,20 @@ def _newton(X: NDArray[np.float64], p: SpringParams, tol: float) -> NDArray[np.f
     raise RuntimeError(f"reference shape: Newton did not converge (max |F| = {g:.3e})")
 
 
+def _polish(X: NDArray[np.float64], p: SpringParams, tol: float) -> NDArray[np.float64]:
+    """Newton again at the final ``s_e`` if the symmetrisation left a residual above ``tol``.
+
+    Averaging with the mirror images removes the drift of the iteration along the nearly free
+    tank-treading mode, but the average of two slid copies of an equilibrium is not one: with
+    stiff springs (``k_l/k_b = 1000``, 0.1 k_b) the residual rose from 1e-11 to 2e-8 (R0 = 1,
+    k_b = 1). Shapes that already meet ``tol`` (the dissertation's ratios) are returned as
+    they are.
+    """
+    if float(np.abs(membrane_forces(X, p)).max()) < tol:
+        return X
+    return _newton(X, p, tol)
+
+
 def _symmetrise(X: NDArray[np.float64]) -> NDArray[np.float64]:
     """Impose mirror symmetry about the x axis (and the y axis for even ``n``) on a CCW ring."""
     n = X.shape[0]
@@ -205,17 +237,28 @@ def generate_shape(
     n_steps = max(1, int(np.ceil(abs(s_poly - s_star) / _MAX_DS)))
     targets = np.linspace(s_poly, s_star, n_steps + 1)[1:]
     X = _start_ellipse(n, float(targets[0])) if s_star < s_poly else P0.copy()
-    tol = _FORCE_TOL * max(1.0, (n / 76.0) ** 2)
+    tol = newton_tolerance(n, k_l_over_k_b)
     for s in targets:
         p = params_for_ring(n, 1.0, float(s), k_l_over_k_b, 1.0, k_s_over_k_b)
         X = _newton(X, p, tol)
         X = _symmetrise(X)
-    X = _centre(X)
+    X = _centre(_polish(X, p, tol))
     if s_star < s_poly:
         d = X - X.mean(axis=0)
         if (d[:, 0] ** 2).sum() <= (d[:, 1] ** 2).sum():
             raise RuntimeError(f"reference shape s*={s_star}: long axis not along x")
     return X
+
+
+def newton_tolerance(n: int, k_l_over_k_b: float) -> float:
+    """Force residual at which :func:`generate_shape` stops (``R0 = 1``, ``k_b = 1``).
+
+    ``1e-13 max(k_l, k_b) / R0 * max(1, (n/76)^2)``: relative to the stiffest force scale of
+    eqs. (2.9)-(2.10), see *Tolerance* in the module docstring. Written so that the
+    dissertation's ratio ``k_l/k_b = 100`` gives exactly the former ``1e-11 (n/76)^2``.
+    """
+    stiff = max(float(k_l_over_k_b), 1.0) / K_L_OVER_K_B
+    return _FORCE_TOL * stiff * max(1.0, (n / 76.0) ** 2)
 
 
 def _start_ellipse(n: int, s_star: float) -> NDArray[np.float64]:
