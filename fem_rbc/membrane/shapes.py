@@ -27,7 +27,9 @@ What this module does (equivalent, faster):
   it (symmetric to round-off then). At low ``s*`` the flat sides of
   the elongated shape invert: ``s* = 0.481`` is biconcave (negative turning angles at the two
   dimples), ``s* = 0.9`` convex; the first concave nodes appear near ``s* = 0.8``. One shape of
-  76 nodes takes 0.1-1 s (``s*`` = 0.9 .. 0.481).
+  76 nodes takes 0.1-1 s (``s*`` = 0.9 .. 0.481), up to 2.5 s at 0.1 k_b (``k_l/k_b = 1000``);
+  at the continuum moduli of the 76-node cell (:func:`fem_rbc.units.continuum_multiples`)
+  ``N = 114`` takes 0.6-4.7 s and ``N = 152`` 1.9-10 s (measured on a shared 2-core machine).
 * Constants: only the ratios matter for the shape (every energy term is dimensionless in the
   geometry), and we use the dissertation's ``k_l/k_b = 100``, ``k_s/k_b = 2e4``. The penalty is
   used exactly as in eq. (2.11), no Lagrange multiplier: the returned shape is then a true
