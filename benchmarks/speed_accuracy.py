@@ -1,14 +1,27 @@
 """Speed against accuracy for the shear cell of the default demo (s* = 0.7, 500/s, Ca = 0.455,
 R0/w = 0.4, 28 x 14 um periodic channel): steady inclination angle, its error against a
 reference run, and the wall time to reach the steady angle within 0.5 deg, over the time step,
-the grid, the membrane resolution N, the transfer kernel and explicit vs implicit coupling.
+the grid, the membrane resolution N, the transfer kernel and the flow element.
+
+Every run keeps the continuum moduli of the dissertation's 76-node cell, the bending modulus
+``B = k_b l0 / 4`` (so Ca) and the stretch modulus ``k_l / l0`` (eqs. 2.9-2.10): a ring of ``N``
+nodes gets ``k_b_multiple ~ N/76`` and ``k_l_multiple ~ 76/N``
+(:func:`fem_rbc.units.continuum_multiples`); ``k_s`` is unchanged. The grid study refines the
+membrane with the grid so that the marker spacing stays below the grid step (``l0/h = 0.93``):
+ppu 20 / N 38, 40 / 76, 60 / 114 and the reference 80 / 152. The time-step, kernel and element
+runs are at ppu 40 / N 76; ppu 40 with N 38 and N 152 is the membrane-only pair.
+
+The reference uses dt = 5 us: at ppu 40 / N 76 the steady angle moved by 3e-4 deg between
+dt = 2 and 5 us (previous results), 1000 times less than the grid effects measured here, and the
+pairs "ppu40 N152" / "ppu40 N152 dt5" and "check ppu80 N152 dt2" / the reference check the
+same at the finer membrane and at the reference's resolution.
 
     python benchmarks/speed_accuracy.py --out results/speed_accuracy \
         > benchmarks/results/speed_accuracy.jsonl
     python benchmarks/speed_accuracy.py --out results/speed_accuracy --plot-only
 
-One JSON line per run; the chart (error against wall time) is speed_accuracy.png in --out and
-is copied to docs/.
+One JSON line per run (with N, l0/h, the stiffness multiples and Ca); the chart (error against
+wall time) is speed_accuracy.png in --out and is copied to docs/.
 """
 
 from __future__ import annotations
@@ -16,6 +29,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import os
 import platform
 import time
@@ -23,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_rbc import config
+from fem_rbc import config, units
 from fem_rbc.analysis.steady import steady_time
 from fem_rbc.run import run_case
 
@@ -37,38 +51,79 @@ BASE = {
     "output": {"fields": False},
 }
 SHEAR = 5e-4  # 1/us
+MU = 1.2  # plasma, pg/(um us)
+R0 = 2.8  # um
+DT5 = {"time.dt_ms": 5e-3, "time.output_every": 20}
 
-# (label, overrides)
-RUNS = [
-    ("reference ppu80 dt1", {"channel.points_per_10um": 80, "time.dt_ms": 1e-3}),
-    ("implicit ppu40 dt2", {}),
-    ("implicit ppu40 dt5", {"time.dt_ms": 5e-3, "time.output_every": 20}),
-    ("implicit ppu40 dt10", {"time.dt_ms": 1e-2, "time.output_every": 10}),
-    ("implicit ppu20 dt2", {"channel.points_per_10um": 20}),
-    ("implicit ppu60 dt2", {"channel.points_per_10um": 60}),
-    ("implicit ppu40 N38", {"cell.n_nodes": 38}),
-    ("implicit ppu40 N152", {"cell.n_nodes": 152}),
-    ("implicit ppu40 roma3", {"ib.kernel": "roma3"}),
-    ("implicit ppu40 cosine4", {"ib.kernel": "cosine4"}),
-    ("implicit ppu40 fe", {"ib.kernel": "fe"}),
-    ("p1_iso_p2 ppu40 dt2", {"flow.element": "p1_iso_p2"}),
+# (label, points per 10 um, N, overrides); the first is the reference
+RUNS: list[tuple[str, int, int, dict]] = [
+    ("reference ppu80 N152 dt5", 80, 152, DT5),
+    ("implicit ppu40 dt2", 40, 76, {}),
+    ("implicit ppu40 dt5", 40, 76, DT5),
+    ("implicit ppu40 dt10", 40, 76, {"time.dt_ms": 1e-2, "time.output_every": 10}),
+    ("implicit ppu20 N38 dt2", 20, 38, {}),
+    ("implicit ppu60 N114 dt2", 60, 114, {}),
+    ("implicit ppu40 N38", 40, 38, {}),
+    ("implicit ppu40 N152", 40, 152, {}),
+    ("implicit ppu40 N152 dt5", 40, 152, DT5),
+    ("implicit ppu40 roma3", 40, 76, {"ib.kernel": "roma3"}),
+    ("implicit ppu40 cosine4", 40, 76, {"ib.kernel": "cosine4"}),
+    ("implicit ppu40 fe", 40, 76, {"ib.kernel": "fe"}),
+    ("p1_iso_p2 ppu40 dt2", 40, 76, {"flow.element": "p1_iso_p2"}),
+    ("check ppu80 N152 dt2", 80, 152, {}),  # the reference's resolution at dt = 2 us
 ]
 
 
-def case(over: dict) -> config.CaseConfig:
+def resolution(ppu: int, n: int) -> dict:
+    """Grid, N and the multiples that keep B and k_l/l0 of the 76-node cell, with l0/h and Ca
+    (Ca = mu G R0^3 / B, B = k_b l0 / 4, §3.1)."""
+    kbm, klm = units.continuum_multiples(n)
+    l0 = 2 * R0 * math.sin(math.pi / n)
+    B = units.bending_modulus(units.dissertation_membrane_constants(kbm).k_b, l0)
+    return {"ppu": ppu, "N": n, "l0_over_h": l0 / (10.0 / ppu), "k_b_multiple": kbm,
+            "k_l_multiple": klm, "Ca": units.capillary(MU, SHEAR, R0, B)}
+
+
+def case(ppu: int, n: int, over: dict) -> config.CaseConfig:
+    """The demo cell at the given grid and N (continuum moduli) with dotted-key overrides."""
     data = json.loads(json.dumps(BASE))
-    cell = {"s_star": 0.7, "center_um": [14.0, 7.0], "angle_deg": 20.0}
+    data["channel"]["points_per_10um"] = ppu
+    res = resolution(ppu, n)
+    cell = {"s_star": 0.7, "center_um": [14.0, 7.0], "angle_deg": 20.0, "n_nodes": n,
+            "k_b_multiple": res["k_b_multiple"], "k_l_multiple": res["k_l_multiple"]}
     for k, v in over.items():
         sec, key = k.split(".")
-        if sec == "cell":
-            cell[key] = v
-        else:
-            data.setdefault(sec, {})[key] = v
+        data.setdefault(sec, {})[key] = v
     data["cells"] = [cell]
     return config.from_dict(data)
 
 
-def main(argv=None) -> int:
+def run_one(out: Path, label: str, ppu: int, n: int, over: dict) -> dict:
+    """Run one case and return its JSON row."""
+    t0 = time.perf_counter()
+    res = run_case(case(ppu, n, over), out / label.replace(" ", "_"), mode="overwrite",
+                   stream=open(os.devnull, "w"))
+    wall = time.perf_counter() - t0
+    d = np.genfromtxt(out / label.replace(" ", "_") / "cells.csv", delimiter=",", names=True)
+    s = res.summary
+    final = s["steady_angle_deg"] if s["steady"] else float(d["theta_deg"][-1])
+    t_st = steady_time(d["t"] * 1e3, d["theta_deg"], tol_deg=0.5, final_mean=final)
+    frac = (t_st / (d["t"][-1] * 1e3)) if t_st is not None else None
+    return {"benchmark": "speed_accuracy", "label": label, **resolution(ppu, n),
+            "overrides": over, "status": res.status,
+            "steady": s["steady"], "steady_angle_deg": final, "strain": s.get("strain"),
+            "steps": s["steps"], "wall_time_s": wall,
+            "time_per_step_s": s["time_per_step_s"],
+            "parts_s": s.get("time_per_step_parts_s"),
+            "strain_to_within_0.5deg": None if t_st is None else t_st * SHEAR,
+            "wall_to_within_0.5deg_s": None if frac is None else frac * wall,
+            "area_drift": s["area_drift"],
+            "machine": f"{platform.machine()} {os.cpu_count()} cpu",
+            "loadavg_1min": os.getloadavg()[0], "date": datetime.date.today().isoformat()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the selected cases (``--only LABEL ...``), append to runs.jsonl and draw the chart."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default="results/speed_accuracy")
     ap.add_argument("--plot-only", action="store_true")
@@ -78,29 +133,10 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     store = out / "runs.jsonl"
     if not args.plot_only:
-        for label, over in RUNS:
+        for label, ppu, n, over in RUNS:
             if args.only and label not in args.only:
                 continue
-            t0 = time.perf_counter()
-            res = run_case(case(over), out / label.replace(" ", "_"), mode="overwrite",
-                           stream=open(os.devnull, "w"))
-            wall = time.perf_counter() - t0
-            d = np.genfromtxt(out / label.replace(" ", "_") / "cells.csv", delimiter=",",
-                              names=True)
-            s = res.summary
-            final = s["steady_angle_deg"] if s["steady"] else float(d["theta_deg"][-1])
-            t_st = steady_time(d["t"] * 1e3, d["theta_deg"], tol_deg=0.5, final_mean=final)
-            frac = (t_st / (d["t"][-1] * 1e3)) if t_st is not None else None
-            row = {"benchmark": "speed_accuracy", "label": label, "overrides": over,
-                   "steady": s["steady"], "steady_angle_deg": final, "strain": s["strain"],
-                   "steps": s["steps"], "wall_time_s": wall,
-                   "time_per_step_s": s["time_per_step_s"],
-                   "parts_s": s["time_per_step_parts_s"],
-                   "strain_to_within_0.5deg": None if t_st is None else t_st * SHEAR,
-                   "wall_to_within_0.5deg_s": None if frac is None else frac * wall,
-                   "area_drift": s["area_drift"],
-                   "machine": f"{platform.machine()} {os.cpu_count()} cpu",
-                   "loadavg_1min": os.getloadavg()[0], "date": datetime.date.today().isoformat()}
+            row = run_one(out, label, ppu, n, over)
             print(json.dumps(row), flush=True)
             with store.open("a") as fh:
                 fh.write(json.dumps(row) + "\n")
@@ -109,6 +145,7 @@ def main(argv=None) -> int:
 
 
 def plot(store: Path, path: Path) -> None:
+    """Chart of |angle - reference| against the wall time to within 0.5 deg, one point a run."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -126,13 +163,14 @@ def plot(store: Path, path: Path) -> None:
         if r is ref:
             continue
         err = abs(r["steady_angle_deg"] - ref["steady_angle_deg"])
-        ax.loglog(max(r["wall_to_within_0.5deg_s"] or r["wall_time_s"], 1e-2), max(err, 1e-3),
+        ax.loglog(max(r["wall_to_within_0.5deg_s"] or r["wall_time_s"], 1e-2), max(err, 1e-4),
                   "o")
         ax.annotate(k, (max(r["wall_to_within_0.5deg_s"] or r["wall_time_s"], 1e-2),
-                        max(err, 1e-3)), fontsize=7)
+                        max(err, 1e-4)), fontsize=7)
     ax.set(xlabel="wall time to the steady angle within 0.5 deg [s]",
            ylabel="|steady angle - reference| [deg]",
-           title=f"reference {ref['steady_angle_deg']:.2f} deg (ppu 80, dt 1 us)")
+           title=f"reference {ref['steady_angle_deg']:.3f} deg (ppu {ref.get('ppu')}, "
+                 f"N {ref.get('N')}, dt {1e3 * ref['overrides'].get('time.dt_ms', 2e-3):g} us)")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
 
