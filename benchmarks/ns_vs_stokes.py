@@ -3,7 +3,7 @@ in one run: steady angle, wall time to it, time per step and its split.
 
     python benchmarks/ns_vs_stokes.py [--dt-ms 5e-3 ...] >> benchmarks/results/ns_vs_stokes.jsonl
 
-One JSON line per run (machine, date, load average).  Re of the demo is 1e-3 (U = shear rate x H),
+One JSON line per run (machine, date, load average).  Re of the demo is 0.08 (U = shear rate x H),
 so advection is negligible and every model should reach the stationary-Stokes angle; what differs
 is the cost, and the Lie splitting's O(dt) error.
 """
@@ -37,7 +37,7 @@ def run(model: str, dt_ms: float, out: Path) -> dict:
     data["flow"]["model"] = model
     data["flow"]["initial"] = "steady"
     data["time"]["dt_ms"] = dt_ms
-    data["time"]["output_every"] = max(1, int(round(0.5e-3 / dt_ms)))  # every 0.25 strain
+    data["time"]["output_every"] = max(1, int(round(0.25 / (dt_ms * 1e3 * 5e-4))))  # 0.25 strain
     data["output"] = {"fields": False}
     with open(os.devnull, "w") as quiet:
         res = run_case(config.from_dict(data), out / f"{model}_{dt_ms:g}", stream=quiet)

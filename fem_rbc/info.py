@@ -6,6 +6,21 @@ from fem_rbc import config as cfgmod
 from fem_rbc import scene
 from fem_rbc.stability import explicit_dt_for_case
 
+#: measured on the demo cell, implicit coupling, dt = 5 us, one run
+#: (benchmarks/results/ns_vs_stokes.jsonl, 2026-12-15): wall time to the steady angle and the
+#: angle difference of navier_stokes against stationary stokes
+NS_COST_RATIO, NS_ANGLE_DIFF_DEG, NEGLIGIBLE_RE = 3.7, 0.23, 0.1
+
+
+def model_advice(cfg: cfgmod.CaseConfig, re: float) -> str | None:
+    """One line for a Navier-Stokes case whose Re makes advection negligible."""
+    if cfg.flow.model != "navier_stokes" or re >= NEGLIGIBLE_RE:
+        return None
+    return (f"Re = {re:.2g}: advection is negligible; flow.model: stokes with ib.scheme: "
+            f"implicit reached the demo's steady angle {NS_COST_RATIO:g}x faster, "
+            f"{NS_ANGLE_DIFF_DEG:g} deg from navier_stokes at dt = 5 us (unsteady_stokes: 0.002 "
+            "deg; benchmarks/results/ns_vs_stokes.jsonl)")
+
 
 def case_info(cfg: cfgmod.CaseConfig) -> dict:
     ph = scene.physics(cfg)
@@ -24,6 +39,9 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
                  "reduced_unknowns": n_vel + n_p},
         "steps": ph.n_steps,
     }
+    advice = model_advice(cfg, info["groups"]["Re"])
+    if advice:
+        info["advice"] = advice
     if cfg.cells:
         est = explicit_dt_for_case(cfg)
         info["stability"] = {"scheme": cfg.ib.scheme, "explicit_max_dt_us": est,

@@ -145,3 +145,20 @@ def test_continuum_multiples_keep_the_moduli(n: int) -> None:
     # close to the simple N/76 and 76/N of l0 ~ 2 pi R0 / N (sin x ~ x: rel. error < x^2/6)
     assert kbm == pytest.approx(n / 76, rel=(np.pi / 38) ** 2 / 6)
     assert klm == pytest.approx(76 / n, rel=(np.pi / 38) ** 2 / 6)
+
+
+def test_info_advises_stokes_for_a_low_re_navier_stokes_case():
+    """`fem-rbc info` of the demo under navier_stokes (Re = 0.08) says that Stokes would do;
+    at Re >= 0.1 (or for a Stokes case) it says nothing."""
+    from pathlib import Path
+
+    from fem_rbc import config
+    from fem_rbc.info import case_info
+
+    case = Path(__file__).resolve().parent.parent / "cases" / "demo_shear.yaml"
+    ns = case_info(config.load(case, ["flow.model=navier_stokes"]))
+    assert ns["groups"]["Re"] < 0.1 and "advection is negligible" in ns["advice"]
+    assert "advice" not in case_info(config.load(case))
+    fast = case_info(config.load(case, ["flow.model=navier_stokes",
+                                        "flow.shear_rate_per_s=200000"]))
+    assert fast["groups"]["Re"] > 0.1 and "advice" not in fast

@@ -186,5 +186,5 @@ def test_implicit_navier_stokes_large_step_first_order(unsteady_angles):
     e_large = abs(a["navier_stokes", "implicit", 2.0] - ref)
     assert e_small < 5e-3 and e_large < 1.5e-2, (e_small, e_large)
     assert e_large / e_small > 2.0  # first order: 4x the step, > 2x the error
-    # Re = 1e-3 here: Navier-Stokes and unsteady Stokes give the same motion
+    # Re = 0.04 here: Navier-Stokes and unsteady Stokes give the same motion
     assert abs(ref - a["unsteady_stokes", "euler", 0.02]) < 1e-3
