@@ -57,3 +57,24 @@ def test_area_conserved_and_near_keller_skalak(angles):
     for s_star in (0.6, 0.9):
         theory = keller_skalak_angle_for_reduced_area(s_star)
         assert 0.0 < angles[(s_star, 14.0)]["steady_angle_deg"] - theory <= 4.0, s_star
+
+
+def test_navier_stokes_demo_angle_matches_stokes(tmp_path):
+    """At the demo's Re = 0.08 the Lie-split Navier-Stokes cell (implicit coupling, dt = 2.5 us)
+    reaches the stationary-Stokes steady angle within 0.2 deg (measured 22.980 vs 23.136 deg;
+    0.229 deg at 5 us: the splitting's O(dt) error plus about 0.08 deg extrapolated to dt -> 0)."""
+    from pathlib import Path
+
+    import yaml
+
+    case = yaml.safe_load((Path(__file__).resolve().parent.parent / "cases/demo_shear.yaml")
+                          .read_text())
+    case["output"] = {"fields": False}
+    angles = {}
+    for model, dt in (("stokes", 5e-3), ("navier_stokes", 2.5e-3)):
+        data = {**case, "flow": {**case["flow"], "model": model, "initial": "steady"},
+                "time": {**case["time"], "dt_ms": dt, "output_every": int(0.5 / dt)}}
+        res = run_case(config.from_dict(data), tmp_path / model)
+        assert res.summary["steady"], model
+        angles[model] = res.summary["steady_angle_deg"]
+    assert abs(angles["navier_stokes"] - angles["stokes"]) < 0.2, angles
