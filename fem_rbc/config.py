@@ -97,6 +97,10 @@ class FlowConfig:
                      choices=("mumps", "fieldsplit"))
     initial: str = _f("rest", "initial fluid state of unsteady_stokes, navier_stokes: rest or "
                       "steady (the cell-free drive)", choices=("rest", "steady"))
+    splitting: str = _f("incremental", "navier_stokes: incremental (the diffusion step 2.31 "
+                        "sees the last pressure: exact steady states) or lie (§2.5.2 as written, "
+                        "non-incremental: O(dt) error, 2 deg in a confined channel at 2.5 us)",
+                        choices=("incremental", "lie"))
     advection_cfl: float = _f(0.5, "navier_stokes: advection sub-steps tau = dt/Q with "
                               "tau |U|/h <= this (§2.6.1; measured stability edge 0.9-1.0)",
                               0, 10, True)

@@ -38,7 +38,8 @@ def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavie
     spaces = make_spaces(grid, cfg.flow.element, comm)
     params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, **_drive(ph))
     return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl,
-                           _initial_velocity(cfg, ph, spaces, comm), comm)
+                           _initial_velocity(cfg, ph, spaces, comm), comm,
+                           incremental=cfg.flow.splitting == "incremental")
 
 
 FLOW_MODELS: dict[str, Callable[..., FlowModel]] = {

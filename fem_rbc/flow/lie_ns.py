@@ -45,6 +45,7 @@ class Diffusion:
         fb = np.zeros(base.spaces.n_u)
         fb[0::2], fb[1::2] = params.body_force
         self.body = m["M"] @ fb
+        self.Bt = m["B"].T.tocsr()  # -int p div v: the pressure's load is -Bt p
         self.S = _petsc_matrix((Kt @ S @ red.K_u).tocsr())
         self.S.setOption(PETSc.Mat.Option.SPD, True)
         self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
@@ -66,10 +67,15 @@ class Diffusion:
             self.comm.Bcast(u, root=0)
         return u
 
-    def solve(self, u_star: np.ndarray, load: np.ndarray | None) -> np.ndarray:
+    def solve(self, u_star: np.ndarray, load: np.ndarray | None,
+              p: np.ndarray | None = None) -> np.ndarray:
+        """u^{n+1} from u* = u^{n+2/6}; ``p``: a known pressure whose gradient joins the
+        right-hand side (the incremental variant)."""
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
             f = self.body if load is None else self.body + load
+            if p is not None:
+                f = f - self.Bt @ p
             self.b.getArray()[:] = self.cKtM @ u_star + self.base.Kt @ f - self.const
             self.ksp.solve(self.b, self.x)
             u[:] = self.base.red.K_u @ self.x.getArray() + self.base.red.g
@@ -82,11 +88,17 @@ class LieNavierStokes:
     """Navier-Stokes (eqs. 2.1-2.2) by the Lie splitting (2.29)-(2.31) as a FlowModel.
 
     ``cfl``: the c of the advection bound tau <= c h/||U|| (§2.6.1); ``u0``: initial velocity
-    (default rest)."""
+    (default rest).  ``incremental``: the diffusion step (2.31) also sees the gradient of the
+    last pressure and the projection (2.29) computes its increment (incremental pressure
+    correction); the dissertation's scheme is ``False``.  The non-incremental splitting has an
+    O(dt) steady-state error with wall layers of width sqrt(nu dt); the incremental one keeps
+    the steady states of the unsplit equations."""
 
     def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
-                 u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD):
+                 u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
+                 incremental: bool = False):
         self.spaces, self.params, self.timer, self.u0 = spaces, params, timer, u0
+        self.incremental = incremental
         self.dt = params.dt
         self.traits = FlowTraits(stationary=False, linear=False)
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
@@ -114,7 +126,7 @@ class LieNavierStokes:
         projected, advected = self._project_advect(state)
         load = None if forcing is None else forcing.load(projected)
         with self.timer("diffusion"):
-            u = self.diffusion.solve(advected, load)
+            u = self.diffusion.solve(advected, load, projected.p if self.incremental else None)
         return FlowState(state.t + self.dt, state.step + 1, u, projected.p)
 
     def _project_advect(self, state: FlowState) -> tuple[FlowState, np.ndarray]:
@@ -124,6 +136,8 @@ class LieNavierStokes:
             return self._last[1], self._last[2]
         with self.timer("projection"):
             u, p = self.projection.solve(None, state.u)
+        if self.incremental:  # the projection gave the pressure increment
+            p = state.p + p
         with self.timer("advection"):
             advected = self.advection.advect(u, self.dt)
         self._count(self.advection.last_q)
