@@ -42,7 +42,9 @@ def run(model: str, dt_ms: float, out: Path) -> dict:
     with open(os.devnull, "w") as quiet:
         res = run_case(config.from_dict(data), out / f"{model}_{dt_ms:g}", stream=quiet)
     s = res.summary
-    return {"benchmark": "ns_vs_stokes", "model": model, "dt_us": dt_ms * 1e3,
+    cfg = config.from_dict(data)
+    split = {"splitting": cfg.flow.splitting} if model == "navier_stokes" else {}
+    return {"benchmark": "ns_vs_stokes", "model": model, "dt_us": dt_ms * 1e3, **split,
             "status": res.status, "steady_angle_deg": s["steady_angle_deg"],
             "steps": s["steps"], "wall_time_s": s["wall_time_s"],
             "time_per_step_s": s["time_per_step_s"],

@@ -60,9 +60,10 @@ def test_area_conserved_and_near_keller_skalak(angles):
 
 
 def test_navier_stokes_demo_angle_matches_stokes(tmp_path):
-    """At the demo's Re = 0.08 the Lie-split Navier-Stokes cell (implicit coupling, dt = 2.5 us)
-    reaches the stationary-Stokes steady angle within 0.2 deg (measured 22.980 vs 23.136 deg;
-    0.229 deg at 5 us: the splitting's O(dt) error plus about 0.08 deg extrapolated to dt -> 0)."""
+    """At the demo's Re = 0.08 the Navier-Stokes cell (incremental Lie splitting, implicit
+    coupling at dt = 5 us, 250x the explicit step) reaches the stationary-Stokes steady angle
+    within 0.1 deg (measured 23.103 against 23.136 deg; the non-incremental splitting of §2.5.2
+    as written gives 22.907 deg at 5 us and 22.980 at 2.5 us)."""
     from pathlib import Path
 
     import yaml
@@ -71,10 +72,9 @@ def test_navier_stokes_demo_angle_matches_stokes(tmp_path):
                           .read_text())
     case["output"] = {"fields": False}
     angles = {}
-    for model, dt in (("stokes", 5e-3), ("navier_stokes", 2.5e-3)):
-        data = {**case, "flow": {**case["flow"], "model": model, "initial": "steady"},
-                "time": {**case["time"], "dt_ms": dt, "output_every": int(0.5 / dt)}}
+    for model in ("stokes", "navier_stokes"):
+        data = {**case, "flow": {**case["flow"], "model": model, "initial": "steady"}}
         res = run_case(config.from_dict(data), tmp_path / model)
         assert res.summary["steady"], model
         angles[model] = res.summary["steady_angle_deg"]
-    assert abs(angles["navier_stokes"] - angles["stokes"]) < 0.2, angles
+    assert abs(angles["navier_stokes"] - angles["stokes"]) < 0.1, angles

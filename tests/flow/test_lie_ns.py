@@ -39,13 +39,14 @@ def _drives():
             "couette": {"u_bottom": -0.01, "u_top": 0.01}}
 
 
+@pytest.mark.parametrize("incremental", [False, True])
 @pytest.mark.parametrize("drive", ["poiseuille", "couette"])
 @pytest.mark.parametrize("element", ELEMENTS)
-def test_parallel_start_up_equals_unsteady_stokes(element, drive):
+def test_parallel_start_up_equals_unsteady_stokes(element, drive, incremental):
     sp_ = cached_spaces(L, H, 32, element)
     prm = StokesParams(mu=MU, rho=1.0, alpha=1, dt=0.5, **_drives()[drive])
     stokes = StokesModel(StokesSolver(sp_, prm), Timer())
-    ns = LieNavierStokes(sp_, prm, Timer(), cfl=0.5)
+    ns = LieNavierStokes(sp_, prm, Timer(), cfl=0.5, incremental=incremental)
     a, b = stokes.initial_state(None), ns.initial_state(None)
     worst = 0.0
     for _ in range(20):  # t = 10 us, about 1.2 viscous times H^2/(pi^2 nu)
@@ -164,12 +165,14 @@ class _Manufactured:
         return assemble_load(self.form, self.V)
 
 
-def _manufactured_error(element: str, ppu: int, dt: float, T: float) -> float:
+def _manufactured_error(element: str, ppu: int, dt: float, T: float,
+                        incremental: bool = False) -> float:
     sp_ = cached_spaces(L, H, ppu, element)
     x, y = sp_.u_nodes[:, 0], sp_.u_nodes[:, 1]
     u0 = np.zeros(sp_.n_u)
     u0[0::2], u0[1::2] = _us(x, y)
-    ns = LieNavierStokes(sp_, StokesParams(mu=MU_M, rho=RHO_M, alpha=1, dt=dt), Timer(), 0.5, u0)
+    ns = LieNavierStokes(sp_, StokesParams(mu=MU_M, rho=RHO_M, alpha=1, dt=dt), Timer(), 0.5, u0,
+                         incremental=incremental)
     forcing = _Manufactured(sp_, dt)
     s = ns.initial_state(None)
     for _ in range(int(round(T / dt))):
@@ -178,12 +181,14 @@ def _manufactured_error(element: str, ppu: int, dt: float, T: float) -> float:
     return float(np.abs(s.u - exact).max() / np.abs(exact).max())
 
 
+@pytest.mark.parametrize("incremental", [False, True])
 @pytest.mark.parametrize("element", ELEMENTS)
-def test_manufactured_lie_splitting_first_order_in_dt(element):
+def test_manufactured_lie_splitting_first_order_in_dt(element, incremental):
     """Error at T = 1 for dt = 0.1, 0.05, 0.025 at 32 points per 10 um: the successive
     differences halve (first order; the spatial error is a constant floor).  Measured ratio of
-    the differences: 2.02 (Taylor-Hood), 2.00 (P1-iso-P2)."""
-    e = [_manufactured_error(element, 32, dt, 1.0) for dt in (0.1, 0.05, 0.025)]
+    the differences: 2.02 (Taylor-Hood), 2.00 (P1-iso-P2); incremental 2.14, 2.08, with about
+    half the error (0.082 against 0.145 at dt = 0.1, Taylor-Hood)."""
+    e = [_manufactured_error(element, 32, dt, 1.0, incremental) for dt in (0.1, 0.05, 0.025)]
     assert e[0] > e[1] > e[2], e
     ratio = (e[0] - e[1]) / (e[1] - e[2])
     assert 1.7 < ratio < 2.3, (e, ratio)
