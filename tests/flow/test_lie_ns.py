@@ -84,8 +84,10 @@ def _transport(element: str, ppu: int, cfl: float, T: float, n: int) -> float:
 
 @pytest.mark.parametrize("element", ELEMENTS)
 def test_advection_second_order(element):
-    """Measured (TH): 0.332, 0.098, 0.0254 at 16, 32, 64 points per 10 um: rates 1.76, 1.95."""
-    err = [_transport(element, ppu, 0.5, 10.0, 10) for ppu in (16, 32, 64)]
+    """Over three quarters of a period (T = 7.5 = 0.75 L/U: a profile carried the wrong way
+    would be off by O(1)), measured 0.305, 0.083, 0.0213 at 16, 32, 64 points per 10 um:
+    rates 1.87, 1.97 (both elements advect on the same P1 lattice, fem_rbc.flow.advection)."""
+    err = [_transport(element, ppu, 0.5, 7.5, 30) for ppu in (16, 32, 64)]
     rates = np.log2(np.array(err[:-1]) / np.array(err[1:]))
     assert 1.6 < rates[0] < 2.4 and 1.8 < rates[1] < 2.3, (err, rates)
 
