@@ -39,10 +39,10 @@ def run(model: str, dt_ms: float, out: Path) -> dict:
     data["time"]["dt_ms"] = dt_ms
     data["time"]["output_every"] = max(1, int(round(0.25 / (dt_ms * 1e3 * 5e-4))))  # 0.25 strain
     data["output"] = {"fields": False}
-    with open(os.devnull, "w") as quiet:
-        res = run_case(config.from_dict(data), out / f"{model}_{dt_ms:g}", stream=quiet)
-    s = res.summary
     cfg = config.from_dict(data)
+    with open(os.devnull, "w") as quiet:
+        res = run_case(cfg, out / f"{model}_{dt_ms:g}", stream=quiet)
+    s = res.summary
     split = {"splitting": cfg.flow.splitting} if model == "navier_stokes" else {}
     return {"benchmark": "ns_vs_stokes", "model": model, "dt_us": dt_ms * 1e3, **split,
             "status": res.status, "steady_angle_deg": s["steady_angle_deg"],

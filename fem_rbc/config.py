@@ -136,7 +136,7 @@ class IBConfig:
                      "velocity basis functions at X and interpolate u_h(X)",
                      choices=("peskin4", "roma3", "cosine4", "hat2", "fe"))
     scheme: str = _f("euler", "position update: euler (eq. 2.25, explicit), midpoint (explicit, "
-                     "2nd order) or implicit (linearly implicit forces; stationary Stokes only)",
+                     "2nd order; stationary Stokes only) or implicit (linearly implicit forces)",
                      choices=("euler", "midpoint", "implicit"))
 
 

@@ -219,15 +219,15 @@ class Loop:
             "strain": s.flow.t * self.ph.shear_rate, "wall_time_s": time.perf_counter() - wall0,
             "time_per_step_s": loop_s / steps_done,
             "time_per_step_parts_s": self.timer.per_step(steps_done),
-            "stokes_setup_s": self.b.flow.solver.timings,
+            "stokes_setup_s": self.b.flow.setup_timings,
             "steady": bool(steady.steady) if steady is not None else False,
             "steady_angle_deg": steady.angle_deg if steady is not None and steady.steady
             else None,
             "final_angle_deg": theta[-1] if theta else None,
         })
-        flow_status = getattr(self.b.flow, "status", None)
-        if flow_status is not None:
-            res["advection_substeps"] = flow_status()
+        flow_status = self.b.flow.status()
+        if flow_status:
+            res["advection_substeps"] = flow_status
         if s.bodies is not None:
             m = s.bodies.bodies[0]
             res["area_drift"] = float(np.max(np.abs(dg.area(m.X) / m.area0 - 1)))

@@ -56,32 +56,32 @@ class Diffusion:
         self.ksp.setUp()
         self.x, self.b = self.S.createVecs()
 
-    def solve_load(self, load: np.ndarray) -> np.ndarray:
-        """The velocity of a load alone (u* = 0, walls at rest, no body force)."""
+    def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
+        """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
-            self.b.getArray()[:] = self.base.Kt @ load
+            self.b.getArray()[:] = rhs_r
             self.ksp.solve(self.b, self.x)
-            u[:] = self.base.red.K_u @ self.x.getArray()
+            u[:] = self.base.red.K_u @ self.x.getArray() + g
         if self.comm.size > 1:
             self.comm.Bcast(u, root=0)
         return u
+
+    def solve_load(self, load: np.ndarray) -> np.ndarray:
+        """The velocity of a load alone (u* = 0, walls at rest, no body force)."""
+        return self._solve(self.base.Kt @ load if self.comm.rank == 0 else None, 0.0)
 
     def solve(self, u_star: np.ndarray, load: np.ndarray | None,
               p: np.ndarray | None = None) -> np.ndarray:
         """u^{n+1} from u* = u^{n+2/6}; ``p``: a known pressure whose gradient joins the
         right-hand side (the incremental variant)."""
-        u = np.empty(self.base.spaces.n_u)
+        rhs = None
         if self.comm.rank == 0:
             f = self.body if load is None else self.body + load
             if p is not None:
                 f = f - self.Bt @ p
-            self.b.getArray()[:] = self.cKtM @ u_star + self.base.Kt @ f - self.const
-            self.ksp.solve(self.b, self.x)
-            u[:] = self.base.red.K_u @ self.x.getArray() + self.base.red.g
-        if self.comm.size > 1:
-            self.comm.Bcast(u, root=0)
-        return u
+            rhs = self.cKtM @ u_star + self.base.Kt @ f - self.const
+        return self._solve(rhs, self.base.red.g)
 
 
 class LieNavierStokes:
@@ -103,7 +103,6 @@ class LieNavierStokes:
         self.traits = FlowTraits(stationary=False, linear=False)
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
         self.projection = StokesSolver(spaces, proj, comm)
-        self.solver = self.projection  # reduction, lattice maps, set-up timings
         self.diffusion = Diffusion(self.projection, params)
         fine = spaces if spaces.element == "p1_iso_p2" else \
             make_spaces(spaces.grid, "p1_iso_p2", comm)
@@ -111,6 +110,11 @@ class LieNavierStokes:
         self.advection = WaveAdvection(fine, fine_red, self.projection.red, cfl, comm)
         self.q_total = self.q_max = self.steps = 0
         self._last: tuple | None = None
+
+    @property
+    def setup_timings(self) -> dict[str, float]:
+        """Assembly and factorisation times of the projection operator."""
+        return self.projection.timings
 
     @property
     def n_unknowns(self) -> int | None:

@@ -55,14 +55,29 @@ class Forcing(Protocol):
 class FlowModel(Protocol):
     traits: FlowTraits
     dt: float
+    spaces: object  # fem_rbc.flow.spaces.FlowSpaces: grid, element, nodes
+    n_unknowns: int | None  # reduced unknowns (rank 0)
+    setup_timings: dict[str, float]
 
     def initial_state(self, forcing: Forcing | None) -> FlowState: ...
 
     def step(self, state: FlowState, forcing: Forcing | None) -> FlowState: ...
 
-    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None
-              ) -> tuple[np.ndarray, np.ndarray]: ...
+    def response(self, load: np.ndarray) -> np.ndarray:
+        """What a load adds to the velocity that moves the markers after a step (linear)."""
+
+    def marker_velocity(self, u: np.ndarray) -> np.ndarray:
+        """The velocity that moves the markers after a step that ended with u."""
+
+    def status(self) -> dict: ...  # per-step figures for progress and summary
 
     def lattice_velocity(self, u: np.ndarray) -> np.ndarray: ...
 
     def lattice_load(self, b_node: np.ndarray) -> np.ndarray: ...
+
+
+class StationaryFlowModel(FlowModel, Protocol):
+    """A stationary model also solves for a load directly (the Green's table, the refresh)."""
+
+    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None
+              ) -> tuple[np.ndarray, np.ndarray]: ...

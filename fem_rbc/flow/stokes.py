@@ -176,6 +176,24 @@ class StokesSolver:
         ksp.setUp()
         return ksp
 
+    def _back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
+                         ) -> np.ndarray:
+        """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
+        b = self.b.getArray()
+        b[: self.n_ur] = rhs_u
+        b[self.n_ur:] = rhs_p
+        self.ksp.solve(self.b, self.x)
+        if self.ksp.getConvergedReason() < 0:
+            reason = self.ksp.getConvergedReason()
+            raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
+        return self.x.getArray()
+
+    def _share(self, *arrays: np.ndarray) -> None:
+        """Broadcast rank 0's results to every rank."""
+        if self.comm.size > 1:
+            for a in arrays:
+                self.comm.Bcast(a, root=0)
+
     def solve(self, f_load: np.ndarray | None = None,
               u_prev: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One solve of scheme 2.40; returns (u_full, p_full) with mean(p) = 0 (L^2_0h)."""
@@ -187,20 +205,11 @@ class StokesSolver:
             rhs_u = self.Kt @ load - self.const_u
             if self.c_mass and u_prev is not None:
                 rhs_u += self.c_mass * (self.KtM @ u_prev)
-            b = self.b.getArray()
-            b[: self.n_ur] = rhs_u
-            b[self.n_ur:] = -self.const_p
-            self.ksp.solve(self.b, self.x)
-            if self.ksp.getConvergedReason() < 0:
-                reason = self.ksp.getConvergedReason()
-                raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
-            x = self.x.getArray()
+            x = self._back_substitute(rhs_u, -self.const_p)
             u[:] = self.red.K_u @ x[: self.n_ur] + self.red.g
             p[:] = self.red.K_p @ x[self.n_ur:]
             p -= self.p_weight @ p
-        if self.comm.size > 1:
-            self.comm.Bcast(u, root=0)
-            self.comm.Bcast(p, root=0)
+        self._share(u, p)
         return u, p
 
     def solve_load(self, f_load: np.ndarray | None, u_prev: np.ndarray | None = None
@@ -209,15 +218,11 @@ class StokesSolver:
         alone, with no body force and the walls at rest."""
         u = np.empty(self.spaces.n_u)
         if self.comm.rank == 0:
-            b = self.b.getArray()
-            b[: self.n_ur] = 0.0 if f_load is None else self.Kt @ f_load
+            rhs_u = np.zeros(self.n_ur) if f_load is None else self.Kt @ f_load
             if self.c_mass and u_prev is not None:
-                b[: self.n_ur] += self.c_mass * (self.KtM @ u_prev)
-            b[self.n_ur:] = 0.0
-            self.ksp.solve(self.b, self.x)
-            u[:] = self.red.K_u @ self.x.getArray()[: self.n_ur]
-        if self.comm.size > 1:
-            self.comm.Bcast(u, root=0)
+                rhs_u += self.c_mass * (self.KtM @ u_prev)
+            u[:] = self.red.K_u @ self._back_substitute(rhs_u, 0.0)[: self.n_ur]
+        self._share(u)
         return u
 
     def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
@@ -252,6 +257,15 @@ class StokesModel:
     def n_unknowns(self) -> int | None:
         """Reduced unknowns (rank 0; None elsewhere)."""
         return self.solver.n_ur + self.solver.n_pr if self.solver.comm.rank == 0 else None
+
+    @property
+    def setup_timings(self) -> dict[str, float]:
+        """Assembly and factorisation times of the operator."""
+        return self.solver.timings
+
+    def status(self) -> dict:
+        """Nothing to report per step (the Lie splitting reports its advection sub-steps)."""
+        return {}
 
     def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:

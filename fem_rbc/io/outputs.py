@@ -132,9 +132,9 @@ class Output:
                 self.history.append(s.flow.t, float(dg.inclination_deg(X0)))
                 c = dg.centroid(X0)
                 info = {"theta": self.history.theta[-1], "xc": c[0], "yc": c[1]}
-            flow_status = getattr(self.sim.coupling.flow, "status", None)
-            if flow_status is not None:  # e.g. the advection sub-steps Q of navier_stokes
-                info["Q"] = flow_status()["Q"]
+            flow_status = self.sim.coupling.flow.status()
+            if "Q" in flow_status:  # the advection sub-steps of navier_stokes
+                info["Q"] = flow_status["Q"]
             self.progress.update(s.flow.step, s.flow.t, info)
 
 
