@@ -18,19 +18,25 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import scipy.sparse as sp
 from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_rbc.flow.advection import WaveAdvection
-from fem_rbc.flow.constraints import build_reduction
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
-from fem_rbc.flow.spaces import FlowSpaces, make_spaces
+from fem_rbc.flow.spaces import FlowSpaces
 from fem_rbc.flow.stokes import StokesParams, StokesSolver, _petsc_matrix
 from fem_rbc.timing import Timer
 
 
 class Diffusion:
-    """(rho/dt M + mu A) u = rho/dt M u* + f_p + f_B on the free velocity unknowns (2.31)."""
+    """(rho/dt M + mu A) u = rho/dt M u* + f_p + f_B on the free velocity unknowns (2.31).
+
+    With constant mu and the Laplacian form of the viscous term the operator acts on each
+    velocity component alone (the reduced unknowns are interleaved x, y per lattice node), so
+    one scalar Helmholtz matrix is factorised once (MUMPS Cholesky) and both components are
+    back-substituted together as two right-hand sides: measured 10.8 ms against 19.4 ms for the
+    vector operator at 100 x 10 um, 64 points per 10 um, Taylor-Hood."""
 
     def __init__(self, base: StokesSolver, params: StokesParams):
         self.base, self.comm = base, base.comm
@@ -41,12 +47,11 @@ class Diffusion:
         S = params.mu * m["A"] + self.c * m["M"]
         Kt = base.Kt
         self.cKtM = (self.c * (Kt @ m["M"])).tocsr()
-        self.const = Kt @ (S @ red.g)
         fb = np.zeros(base.spaces.n_u)
         fb[0::2], fb[1::2] = params.body_force
-        self.body = m["M"] @ fb
-        self.Bt = m["B"].T.tocsr()  # -int p div v: the pressure's load is -Bt p
-        self.S = _petsc_matrix((Kt @ S @ red.K_u).tocsr())
+        self.fixed = Kt @ (m["M"] @ fb) - Kt @ (S @ red.g)  # body force and wall values
+        self.KtBt = (Kt @ m["B"].T).tocsr()  # -int p div v: the pressure's load is -Bt p
+        self.S = _petsc_matrix(_component_block((Kt @ S @ red.K_u).tocsr()))
         self.S.setOption(PETSc.Mat.Option.SPD, True)
         self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
         self.ksp.setOperators(self.S)
@@ -54,15 +59,20 @@ class Diffusion:
         self.ksp.getPC().setType("cholesky")
         self.ksp.getPC().setFactorSolverType("mumps")
         self.ksp.setUp()
-        self.x, self.b = self.S.createVecs()
+        self.factor = self.ksp.getPC().getFactorMatrix()
+        n = self.S.getSize()[0]
+        self.B = PETSc.Mat().createDense([n, 2], comm=PETSc.COMM_SELF)
+        self.X = PETSc.Mat().createDense([n, 2], comm=PETSc.COMM_SELF)
+        self.B.setUp()
+        self.X.setUp()
 
     def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
         """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
-            self.b.getArray()[:] = rhs_r
-            self.ksp.solve(self.b, self.x)
-            u[:] = self.base.red.K_u @ self.x.getArray() + g
+            self.B.getDenseArray()[:] = rhs_r.reshape(-1, 2)
+            self.factor.matSolve(self.B, self.X)
+            u[:] = self.base.red.K_u @ self.X.getDenseArray().ravel() + g
         if self.comm.size > 1:
             self.comm.Bcast(u, root=0)
         return u
@@ -77,11 +87,22 @@ class Diffusion:
         right-hand side (the incremental variant)."""
         rhs = None
         if self.comm.rank == 0:
-            f = self.body if load is None else self.body + load
+            rhs = self.cKtM @ u_star + self.fixed
+            if load is not None:
+                rhs += self.base.Kt @ load
             if p is not None:
-                f = f - self.Bt @ p
-            rhs = self.cKtM @ u_star + self.base.Kt @ f - self.const
+                rhs -= self.KtBt @ p
         return self._solve(rhs, self.base.red.g)
+
+
+def _component_block(S_r: sp.csr_matrix) -> sp.csr_matrix:
+    """The scalar operator of a reduced vector operator that acts on each component alone and
+    equally (interleaved unknowns); raises if it couples the components."""
+    xx, yy, xy = S_r[0::2, 0::2], S_r[1::2, 1::2], S_r[0::2, 1::2]
+    scale = abs(S_r).max()
+    if abs(xy).max() > 1e-14 * scale or abs(xx - yy).max() > 1e-12 * scale:
+        raise ValueError("the diffusion operator couples the velocity components")
+    return xx.tocsr()
 
 
 class LieNavierStokes:
@@ -104,10 +125,7 @@ class LieNavierStokes:
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
         self.projection = StokesSolver(spaces, proj, comm)
         self.diffusion = Diffusion(self.projection, params)
-        fine = spaces if spaces.element == "p1_iso_p2" else \
-            make_spaces(spaces.grid, "p1_iso_p2", comm)
-        fine_red = build_reduction(fine, params.u_bottom, params.u_top)
-        self.advection = WaveAdvection(fine, fine_red, self.projection.red, cfl, comm)
+        self.advection = WaveAdvection(spaces.grid, spaces.diagonal, self.projection.red, cfl)
         self.q_total = self.q_max = self.steps = 0
         self._last: tuple | None = None
 

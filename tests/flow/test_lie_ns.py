@@ -65,8 +65,7 @@ def _profile(x, y, t):
 
 def _advection(element: str, ppu: int, cfl: float) -> tuple[WaveAdvection, object]:
     sp_ = cached_spaces(L, H, ppu, element)
-    fine = cached_spaces(L, H, ppu, "p1_iso_p2")
-    return WaveAdvection(fine, build_reduction(fine), build_reduction(sp_), cfl), sp_
+    return WaveAdvection(sp_.grid, sp_.diagonal, build_reduction(sp_), cfl), sp_
 
 
 def _transport(element: str, ppu: int, cfl: float, T: float, n: int) -> float:
