@@ -1,0 +1,241 @@
+"""Shared by the Navier-Stokes vs Stokes Poiseuille studies (poiseuille_ns_study.py, §3.2, and
+poiseuille_snaking_study.py, §3.3): time step from the wall strain per step, launching runs
+(``python -m fem_rbc run CASE --set ...``, several at once, resumed where a checkpoint exists),
+reading a run folder back, command-line options, CSV writing.
+
+The wall shear rate of the cell-free Poiseuille flow is G = 4 u_max / H; a step of ``sps`` units
+of wall strain is dt = sps / G and a run of W units is round(W / sps) steps.  With dt = sps / G
+the advection CFL number of the Navier-Stokes model is dt u_max / h = sps H / (4 h) = 16 sps at
+64 points per 10 um, whatever u_max: Q = 1 sub-step (flow.advection_cfl = 0.5) for
+sps <= 1/32, Q = 2 up to 1/16.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import fnmatch
+import json
+import os
+import shlex
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+H = 10.0  # channel height [um]
+MODELS = {"stokes": "stokes", "ns": "navier_stokes"}
+
+
+def wall_shear_rate_per_us(u_max_cm_s: float) -> float:
+    """G = 4 u_max / H in 1/us (u_max in cm/s: 1 cm/s = 1e-2 um/us)."""
+    return 4.0 * u_max_cm_s * 1e-2 / H
+
+
+@dataclass
+class Run:
+    """One run of a study: its name, case file, parameters and --set overrides."""
+
+    name: str
+    case: Path
+    params: dict
+    sets: list[str] = field(default_factory=list)
+
+    def folder(self, out: Path) -> Path:
+        return out / self.name
+
+
+def time_sets(u_max_cm_s: float, strain_per_step: float, wall_strain: float,
+              output_every: int) -> list[str]:
+    """--set overrides of the time section: dt from the wall strain per step, end time a whole
+    number of steps."""
+    dt_ms = strain_per_step / wall_shear_rate_per_us(u_max_cm_s) * 1e-3
+    n = max(1, round(wall_strain / strain_per_step))
+    return [f"time.dt_ms={dt_ms:.12e}", f"time.end_time_ms={n * dt_ms:.12e}",
+            f"time.output_every={output_every}"]
+
+
+def cell_set(s: float, y: float, theta: float, kb: float) -> str:
+    return (f"cells=[{{s_star: {s}, center_um: [50.0, {y}], angle_deg: {theta}, "
+            f"k_b_multiple: {kb}}}]")
+
+
+def select(runs: dict[str, Run], patterns: list[str] | None, default: list[str]) -> list[Run]:
+    """The runs named by ``patterns`` (fnmatch; a config name without its _ns / _stokes suffix
+    selects both models), or the default list."""
+    if not patterns:
+        return [runs[n] for n in default]
+    chosen = [r for n, r in runs.items()
+              if any(fnmatch.fnmatch(n, p) or fnmatch.fnmatch(n, p + "_*") for p in patterns)]
+    if not chosen:
+        raise SystemExit(f"--only {' '.join(patterns)}: no such run; names are e.g. "
+                         f"{', '.join(list(runs)[:4])}")
+    return chosen
+
+
+def _summary(folder: Path) -> dict | None:
+    f = folder / "summary.json"
+    try:
+        return json.loads(f.read_text()) if f.exists() else None
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def command(run: Run, out: Path, mode: str) -> list[str]:
+    """The fem_rbc command line of one run (mode: --overwrite or --resume)."""
+    cmd = [sys.executable, "-m", "fem_rbc", "run", str(run.case), "--out", str(run.folder(out)),
+           mode]
+    return cmd + [a for x in run.sets for a in ("--set", x)]
+
+
+def launch(run: Run, out: Path, wall_strain_end_ms: float, force: bool,
+           dry_run: bool = False) -> str:
+    """Run one configuration as a subprocess, stdout and stderr to out/logs/NAME.log.
+
+    A folder that already holds a finished run of at least this length is left alone (unless
+    ``force``); one with a checkpoint (a shorter or interrupted run) is resumed to the new end
+    time, so a longer --wall-strain extends the runs; anything else starts afresh.
+    """
+    folder = run.folder(out)
+    s = _summary(folder)
+    mode = "--overwrite"
+    if s is not None and not force:
+        done_ms = s.get("t_us", 0.0) * 1e-3
+        if s.get("status") in ("finished", "steady") and done_ms >= wall_strain_end_ms * (1 - 1e-9):
+            return f"{run.name}: already done to {done_ms:.4g} ms (skipped; --force reruns)"
+        if s.get("status") == "unstable":
+            return f"{run.name}: unstable before ({s.get('message', '')[:80]}); --force reruns"
+        if (folder / "checkpoint.npz").exists():
+            mode = "--resume"
+            dt_now = float(next(x for x in run.sets if x.startswith("time.dt_ms=")).split("=")[1])
+            dt_then = s.get("dt_us", 0.0) * 1e-3
+            if abs(dt_then / dt_now - 1) > 1e-6:
+                return (f"{run.name}: the run in {folder} has dt = {dt_then:.6g} ms, not "
+                        f"{dt_now:.6g} ms (another --strain-per-step); --force reruns it")
+    cmd = command(run, out, mode)
+    if dry_run:
+        return " ".join(shlex.quote(c) for c in cmd)
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, OMP_NUM_THREADS="1",
+               PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    with (logs / f"{run.name}.log").open("a") as log:
+        log.write("$ " + " ".join(cmd) + "\n")
+        log.flush()
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT).returncode
+    s = _summary(folder) or {}
+    return (f"{run.name}: rc {rc}, {s.get('status')}, {s.get('steps')} steps, "
+            f"{s.get('wall_time_s', 0):.0f} s ({mode[2:]})")
+
+
+def end_ms(run: Run) -> float:
+    return float(next(x for x in run.sets if x.startswith("time.end_time_ms=")).split("=")[1])
+
+
+def launch_all(runs: list[Run], out: Path, jobs: int, force: bool, dry_run: bool = False) -> None:
+    """The runs, ``jobs`` at a time, Navier-Stokes (the long ones) first; ``dry_run``: print
+    their command lines only."""
+    order = sorted(runs, key=lambda r: r.params.get("model") != "ns")
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for msg in pool.map(lambda r: launch(r, out, end_ms(r), force, dry_run), order):
+            print(msg, flush=True)
+
+
+@dataclass
+class Result:
+    """A run folder read back: summary, cells.csv columns, membrane frames (lazily)."""
+
+    run: Run
+    folder: Path
+    summary: dict
+    cells: dict[str, np.ndarray]
+
+    def frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t [us], X (n, N, 2)) of the first cell."""
+        from fem_rbc.io.membranes import read_membrane_frames
+
+        t, X = read_membrane_frames(self.folder)
+        return t, X[:, 0]
+
+
+def read(run: Run, out: Path) -> Result | None:
+    folder = run.folder(out)
+    s = _summary(folder)
+    f = folder / "cells.csv"
+    if s is None or not f.exists():
+        return None
+    d = np.genfromtxt(f, delimiter=",", names=True)
+    if d.size == 0:
+        return None
+    cells = {k: np.atleast_1d(d[k]).astype(float) for k in d.dtype.names}
+    return Result(run, folder, s, cells)
+
+
+def parser(doc: str, default_out: str, default_strain: float, default_sps: float,
+           n_default: int) -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path(default_out), help="run folders")
+    ap.add_argument("--docs", type=Path, default=ROOT / "docs", help="where PNG and CSV go")
+    ap.add_argument("--only", nargs="*", metavar="NAME",
+                    help=f"run names or fnmatch patterns (default: the {n_default} runs of "
+                         "DEFAULT; '*' for all; a name without _ns/_stokes selects both)")
+    ap.add_argument("--wall-strain", type=float, default=default_strain,
+                    help="run length in units of wall strain G t")
+    ap.add_argument("--strain-per-step", type=float, default=default_sps,
+                    help="wall strain per time step (both models)")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at once")
+    ap.add_argument("--force", action="store_true", help="rerun finished runs from scratch")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="only read the run folders and write the figures and CSV")
+    ap.add_argument("--list", action="store_true", help="print the run names and exit")
+    ap.add_argument("--dry-run", action="store_true",
+                    help="print the fem_rbc command line of each chosen run and exit")
+    return ap
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    if not rows:
+        return
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def run_row(r: Result) -> dict:
+    """The run's bookkeeping columns (from summary.json)."""
+    s = r.summary
+    q = s.get("advection_substeps") or {}
+    return {"status": s.get("status"), "Re": s["groups"]["Re"], "Ca": s["groups"]["Ca"],
+            "dt_us": s.get("dt_us"), "steps": s.get("steps"),
+            "strain_end": float(r.cells["strain"][-1]), "t_end_ms": float(r.cells["t"][-1]),
+            "Q_max": q.get("Q_max"), "Q_mean": q.get("Q_mean"),
+            "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s"),
+            "area_drift": s.get("area_drift")}
+
+
+def closed(X: np.ndarray) -> np.ndarray:
+    return np.vstack([X, X[:1]])
+
+
+def shape_distance(A: np.ndarray, B: np.ndarray, per_segment: int = 8) -> float:
+    """Hausdorff distance [um] between two closed membranes after moving both centroids to the
+    origin (shape only; the centroid difference is reported separately)."""
+
+    def dense(X):
+        X = closed(X - X.mean(axis=0))
+        s = np.linspace(0, 1, per_segment, endpoint=False)
+        return (X[:-1, None] + s[None, :, None] * (X[1:] - X[:-1])[:, None]).reshape(-1, 2)
+
+    a, b = dense(A), dense(B)
+    d = np.linalg.norm(a[:, None] - b[None], axis=-1)
+    return float(max(d.min(axis=1).max(), d.min(axis=0).max()))

@@ -1,0 +1,63 @@
+"""The analyses of the Navier-Stokes vs Stokes Poiseuille studies (postprocess/
+poiseuille_ns_study.py, poiseuille_snaking_study.py) on synthetic trajectories with known rates,
+periods and decrements, and the time step / run length they derive from the wall strain."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postprocess"))
+import poiseuille_ns_study as ns_study  # noqa: E402
+import poiseuille_snaking_study as snaking  # noqa: E402
+import study_runs  # noqa: E402
+
+G = np.arange(0.0, 400.0, 0.4)  # wall strain samples
+
+
+@pytest.mark.parametrize("lam,verdict", [(0.0, "snakes"), (5e-4, "snakes"), (3e-3, "damps"),
+                                         (1e-2, "damps")])
+def test_oscillation_period_and_decrement(lam, verdict):
+    """y_c - H/2 = -2 exp(-lam g) cos(2 pi g/100): period 100, ratio exp(-100 lam)."""
+    y = 5 - 2 * np.exp(-lam * G) * np.cos(2 * np.pi * G / 100)
+    o = snaking.oscillation(G, y)
+    assert o["n_extrema"] == 7 and o["first_crossing_strain"] == pytest.approx(25, abs=0.5)
+    assert o["period_strain"] == pytest.approx(100, rel=1e-3)
+    assert o["ratio_per_period"] == pytest.approx(math.exp(-100 * lam), rel=1e-3)
+    assert o["decay_rate_per_strain"] == pytest.approx(lam, abs=1e-5)
+    assert o["verdict"] == verdict
+
+
+def test_monotonic_approach_damps_and_short_run_is_undetermined():
+    settled = snaking.oscillation(G, 5 - 2 * np.exp(-0.05 * G))
+    assert settled["n_extrema"] == 0 and settled["verdict"] == "damps"
+    one_turn = snaking.oscillation(G[:200], 5 - 2 * np.cos(2 * np.pi * G[:200] / 100))
+    assert one_turn["n_extrema"] == 1 and one_turn["verdict"].startswith("undetermined")
+
+
+def test_approach_rate_and_half_strain():
+    a = ns_study.approach(G, 5 - 2 * np.exp(-0.05 * G))
+    assert a["k_per_strain"] == pytest.approx(0.05, rel=1e-6)
+    assert a["gamma_half"] == pytest.approx(math.log(2) / 0.05, rel=1e-3)
+    assert a["fit_to_strain"] == pytest.approx(math.log(4) / 0.05, abs=0.4)
+    assert ns_study.approach(G, np.full_like(G, 5.0))["k_per_strain"] is None  # centre start
+
+
+def test_time_step_from_wall_strain():
+    """0.01 wall strain per step at 1.8 cm/s: G = 7200/s, dt = 1.389 us; 20 units = 2000
+    steps."""
+    sets = dict(s.split("=") for s in study_runs.time_sets(1.8, 0.01, 20.0, 25))
+    dt, end = float(sets["time.dt_ms"]), float(sets["time.end_time_ms"])
+    assert dt == pytest.approx(0.01 / 7200 * 1e3, rel=1e-12)
+    assert round(end / dt) == 2000
+
+
+def test_shape_distance_ignores_translation():
+    t = np.linspace(0, 2 * np.pi, 76, endpoint=False)
+    A = np.c_[3 * np.cos(t), np.sin(t)]
+    assert study_runs.shape_distance(A, A + [7.0, 2.0]) < 1e-12
+    assert study_runs.shape_distance(A, 1.1 * A) == pytest.approx(0.3, rel=1e-2)
