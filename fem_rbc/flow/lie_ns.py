@@ -34,9 +34,10 @@ class Diffusion:
 
     With constant mu and the Laplacian form of the viscous term the operator acts on each
     velocity component alone (the reduced unknowns are interleaved x, y per lattice node), so
-    one scalar Helmholtz matrix is factorised once (MUMPS Cholesky) and both components are
-    back-substituted together as two right-hand sides: measured 10.8 ms against 19.4 ms for the
-    vector operator at 100 x 10 um, 64 points per 10 um, Taylor-Hood."""
+    one scalar Helmholtz matrix is factorised once and each component back-substituted with it.
+    The factor is PETSc's own sparse Cholesky with nested-dissection ordering: at 100 x 10 um,
+    64 points per 10 um, Taylor-Hood (41k unknowns) one back-substitution measured 2.4 ms
+    against about 5 ms for MUMPS, and 19.4 ms for both components of the vector operator."""
 
     def __init__(self, base: StokesSolver, params: StokesParams):
         self.base, self.comm = base, base.comm
@@ -57,22 +58,20 @@ class Diffusion:
         self.ksp.setOperators(self.S)
         self.ksp.setType("preonly")
         self.ksp.getPC().setType("cholesky")
-        self.ksp.getPC().setFactorSolverType("mumps")
+        self.ksp.getPC().setFactorOrdering("nd")
         self.ksp.setUp()
-        self.factor = self.ksp.getPC().getFactorMatrix()
-        n = self.S.getSize()[0]
-        self.B = PETSc.Mat().createDense([n, 2], comm=PETSc.COMM_SELF)
-        self.X = PETSc.Mat().createDense([n, 2], comm=PETSc.COMM_SELF)
-        self.B.setUp()
-        self.X.setUp()
+        self.x, self.b = self.S.createVecs()
 
     def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
         """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
-            self.B.getDenseArray()[:] = rhs_r.reshape(-1, 2)
-            self.factor.matSolve(self.B, self.X)
-            u[:] = self.base.red.K_u @ self.X.getDenseArray().ravel() + g
+            x_r = np.empty_like(rhs_r)
+            for c in (0, 1):
+                self.b.getArray()[:] = rhs_r[c::2]
+                self.ksp.solve(self.b, self.x)
+                x_r[c::2] = self.x.getArray()
+            u[:] = self.base.red.K_u @ x_r + g
         if self.comm.size > 1:
             self.comm.Bcast(u, root=0)
         return u
