@@ -102,8 +102,13 @@ class FlowConfig:
                         "non-incremental: O(dt) error, 2 deg in a confined channel at 2.5 us)",
                         choices=("incremental", "lie"))
     advection_cfl: float = _f(0.5, "navier_stokes: advection sub-steps tau = dt/Q with "
-                              "tau |U|/h <= this (§2.6.1; measured stability edge 0.9-1.0)",
+                              "tau |U|/h <= this (§2.6.1; measured stability edge 0.9-1.0); "
+                              "advection consistent uses half of it (its edge is 0.52 of it)",
                               0, 10, True)
+    advection: str = _f("lattice", "navier_stokes: the advection step 2.42-2.46 on the P1 "
+                        "lattice with the lumped mass (lattice: order 2) or in Taylor-Hood's P2 "
+                        "space with the consistent mass (consistent: order 3 with viscosity; "
+                        "taylor_hood only)", choices=("lattice", "consistent"))
 
 
 @dataclass(frozen=True)
@@ -355,6 +360,9 @@ def check_consistency(cfg: CaseConfig) -> None:
         # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
         raise ConfigError(f"flow.solver: fieldsplit supports flow.model stokes only, got "
                           f"{cfg.flow.model}; expected flow.solver mumps")
+    if cfg.flow.advection == "consistent" and cfg.flow.element != "taylor_hood":
+        raise ConfigError(f"flow.advection: consistent needs flow.element taylor_hood, got "
+                          f"{cfg.flow.element}; expected flow.advection lattice")
     if cfg.time.end_time_ms < cfg.time.dt_ms:
         raise ConfigError(f"time.end_time_ms: {cfg.time.end_time_ms} is shorter than one step "
                           f"dt_ms = {cfg.time.dt_ms}; expected end_time_ms >= dt_ms")

@@ -34,12 +34,14 @@ def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> StokesModel:
 
 
 def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavierStokes:
-    """The Lie splitting of §2.5.2 (2.29)-(2.31) with wave-like advection (2.42)-(2.46)."""
+    """The Lie splitting of §2.5.2 (2.29)-(2.31) with wave-like advection (2.42)-(2.46), the
+    scheme of flow.advection (fem_rbc.flow.advection_registry)."""
     spaces = make_spaces(grid, cfg.flow.element, comm)
     params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, **_drive(ph))
     return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl,
                            _initial_velocity(cfg, ph, spaces, comm), comm,
-                           incremental=cfg.flow.splitting == "incremental")
+                           incremental=cfg.flow.splitting == "incremental",
+                           advection=cfg.flow.advection)
 
 
 FLOW_MODELS: dict[str, Callable[..., FlowModel]] = {

@@ -21,10 +21,9 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fem_rbc.flow.advection import WaveAdvection
-from fem_rbc.flow.constraints import build_reduction
+from fem_rbc.flow.advection_registry import build_advection
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
-from fem_rbc.flow.spaces import FlowSpaces, make_spaces
+from fem_rbc.flow.spaces import FlowSpaces
 from fem_rbc.flow.stokes import StokesParams, StokesSolver, _petsc_matrix
 from fem_rbc.timing import Timer
 
@@ -96,7 +95,7 @@ class LieNavierStokes:
 
     def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
                  u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
-                 incremental: bool = False):
+                 incremental: bool = False, advection: str = "lattice"):
         self.spaces, self.params, self.timer, self.u0 = spaces, params, timer, u0
         self.incremental = incremental
         self.dt = params.dt
@@ -104,10 +103,8 @@ class LieNavierStokes:
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
         self.projection = StokesSolver(spaces, proj, comm)
         self.diffusion = Diffusion(self.projection, params)
-        fine = spaces if spaces.element == "p1_iso_p2" else \
-            make_spaces(spaces.grid, "p1_iso_p2", comm)
-        fine_red = build_reduction(fine, params.u_bottom, params.u_top)
-        self.advection = WaveAdvection(fine, fine_red, self.projection.red, cfl, comm)
+        self.advection = build_advection(advection, spaces, self.projection.red, params, cfl,
+                                         comm)
         self.q_total = self.q_max = self.steps = 0
         self._last: tuple | None = None
 
