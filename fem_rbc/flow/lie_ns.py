@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fem_rbc.flow.advection import WaveAdvection
+from fem_rbc.flow.advection_registry import build_advection
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces
 from fem_rbc.flow.stokes import StokesParams, StokesSolver, _petsc_matrix
@@ -116,7 +116,7 @@ class LieNavierStokes:
 
     def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
                  u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
-                 incremental: bool = False):
+                 incremental: bool = False, advection: str = "lattice"):
         self.spaces, self.params, self.timer, self.u0 = spaces, params, timer, u0
         self.incremental = incremental
         self.dt = params.dt
@@ -124,7 +124,7 @@ class LieNavierStokes:
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
         self.projection = StokesSolver(spaces, proj, comm)
         self.diffusion = Diffusion(self.projection, params)
-        self.advection = WaveAdvection(spaces.grid, spaces.diagonal, self.projection.red, cfl)
+        self.advection = build_advection(advection, spaces, self.projection.red, cfl, comm)
         self.q_total = self.q_max = self.steps = 0
         self._last: tuple | None = None
 

@@ -199,7 +199,8 @@ def test_manufactured_lie_splitting_first_order_in_dt(element, incremental):
 def test_manufactured_navier_stokes_space_convergence(element):
     """At a small step (dt = 0.00625, T = 0.25) the error falls at second order from 16 to 32
     points per 10 um (measured rates 2.35 TH, 2.28 P1-iso-P2).  Taylor-Hood is capped at 2 by
-    the advection step, which lives on the P1 lattice (fem_rbc.flow.advection)."""
+    the lattice advection step, which lives on the P1 lattice (fem_rbc.flow.advection); its
+    order 3 with the consistent P2 advection is tests/flow/test_advection_p2.py."""
     e = [_manufactured_error(element, ppu, 0.00625, 0.25) for ppu in (8, 16, 32)]
     rates = np.log2(np.array(e[:-1]) / np.array(e[1:]))
     assert rates[0] > 1.4 and rates[1] > 1.8, (e, rates)
