@@ -137,6 +137,12 @@ def test_time_order_euler_first_midpoint_second():
 def _unsteady_run(model: str, scheme: str, dt: float, n: int) -> float:
     """Final angle of the demo cell after n steps of a non-stationary model started from the
     steady shear flow."""
+    sim = _unsteady_simulation(model, scheme, dt, n)
+    sim.run([])
+    return float(dg.inclination_deg(sim.state.bodies.bodies[0].X[0, None])[0])
+
+
+def _unsteady_simulation(model: str, scheme: str, dt: float, n: int):
     from fem_rbc.flow.lie_ns import LieNavierStokes
     from fem_rbc.flow.stokes import StokesModel
     from fem_rbc.timing import Timer
@@ -152,8 +158,7 @@ def _unsteady_run(model: str, scheme: str, dt: float, n: int) -> float:
     from fem_rbc.coupling.transfer import Transfer
 
     cp = COUPLINGS[scheme](flow, Transfer(flow, "peskin4", tm), tm)
-    s = helpers.run(cp, _cell(), n, Guards(wall_gap=0.3))
-    return float(dg.inclination_deg(s.bodies.bodies[0].X[0, None])[0])
+    return helpers.simulation(cp, _cell(), n, Guards(wall_gap=0.3))
 
 
 @pytest.fixture(scope="module")
@@ -188,3 +193,22 @@ def test_implicit_navier_stokes_large_step_first_order(unsteady_angles):
     assert e_large / e_small > 2.0  # first order: 4x the step, > 2x the error
     # Re = 0.04 here: Navier-Stokes and unsteady Stokes give the same motion
     assert abs(ref - a["unsteady_stokes", "euler", 0.02]) < 1e-3
+
+
+def test_implicit_navier_stokes_step_limit_fails_cleanly():
+    """The large step of the Lie splitting has a limit: on this grid (32 points per 10 um) the
+    implicit coupling runs 3 ms at 50 us (2500x the explicit limit; not accurate there: the
+    splitting error grows with dt, README) and breaks at 70 us, where the strain guard stops it
+    at step 10 with the last accepted state kept and sound.  (Measured: 30 and 50 us stable,
+    70 us unstable, 100 and 150 us again through 3 ms: the limit is not sharp.)"""
+    stable = _unsteady_simulation("navier_stokes", "implicit", 50.0, 60)
+    stable.run([])
+    assert stable.state.flow.step == 60
+    sim = _unsteady_simulation("navier_stokes", "implicit", 70.0, 42)
+    with pytest.raises(UnstableError) as exc:
+        sim.run([])
+    assert "strain" in exc.value.cause and exc.value.step < 42
+    kept = sim.state.bodies.bodies[0]
+    assert np.isfinite(sim.state.flow.u).all() and np.isfinite(kept.X).all()
+    assert sim.state.flow.step == exc.value.step - 1
+    assert np.max(dg.max_spring_strain(kept.X, kept.params.l0)) <= 0.5
