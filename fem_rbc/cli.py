@@ -2,23 +2,32 @@
 
 Exit codes: 0 success, 2 bad input (one-line message, nothing written), 3 numerical instability
 (message with step, time and likely cause; the last good checkpoint is kept).
+
+Quiet by default (fem_rbc.quiet): the JIT compiler's and VTK's messages are hidden, fem_rbc's own
+lines and real warnings and errors are not; `--verbose` (before or after the subcommand) shows
+them.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
 from pathlib import Path
 
 EXIT_BAD_INPUT, EXIT_UNSTABLE = 2, 3
+VERBOSE_HELP = "show third-party output too (JIT compiler and VTK messages, INFO log lines)"
 
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="fem-rbc", description=__doc__.splitlines()[0])
+    ap.add_argument("-v", "--verbose", action="store_true", help=VERBOSE_HELP)
+    # the same flag after the subcommand; SUPPRESS keeps a flag given before it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help=VERBOSE_HELP)
     sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run a case file")
+    r = sub.add_parser("run", help="run a case file", parents=[common])
     r.add_argument("case")
     r.add_argument("--out", required=True, help="results folder")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -26,29 +35,36 @@ def _parser() -> argparse.ArgumentParser:
     g = r.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     g.add_argument("--overwrite", action="store_true", help="replace an existing results folder")
-    i = sub.add_parser("info", help="print resolved parameters and groups, run nothing")
+    i = sub.add_parser("info", help="print resolved parameters and groups, run nothing",
+                       parents=[common])
     i.add_argument("case")
     i.add_argument("--set", action="append", default=[])
-    p = sub.add_parser("plot", help="plots and a render from a results folder")
+    i.add_argument("--json", action="store_true",
+                   help="everything info resolves, as JSON (for scripts) instead of the table")
+    p = sub.add_parser("plot", help="plots and a render from a results folder", parents=[common])
     p.add_argument("dir")
-    s = sub.add_parser("shapes", help="draw the reference shapes for s* = 0.481 ... 1.0")
+    s = sub.add_parser("shapes", help="draw the reference shapes for s* = 0.481 ... 1.0",
+                       parents=[common])
     s.add_argument("--out", default="reference_shapes.png")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    logging.getLogger().setLevel(logging.WARNING)  # silence the JIT compiler's INFO lines
+    from fem_rbc import quiet
     from fem_rbc.config import ConfigError, load
+
+    quiet.configure(args.verbose)
 
     try:
         if args.command == "run":
             cfg = load(args.case, args.set)
             return _run(cfg, args)
         if args.command == "info":
-            from fem_rbc.info import case_info
+            from fem_rbc.info import case_info, format_table
 
-            print(json.dumps(case_info(load(args.case, args.set)), indent=2))
+            info = case_info(load(args.case, args.set))
+            print(json.dumps(info, indent=2) if args.json else format_table(info))
             return 0
         if args.command == "plot":
             from fem_rbc.analysis.plots import plot_run

@@ -1,6 +1,12 @@
-"""`fem-rbc info`: what a case will do, before anything runs (no mesh is built)."""
+"""`fem-rbc info`: what a case will do, before anything runs (no mesh is built).
+
+:func:`case_info` is the whole record (`fem-rbc info CASE --json`); :func:`format_table` the
+short table for a person (`fem-rbc info CASE`).
+"""
 
 from __future__ import annotations
+
+import textwrap
 
 from fem_rbc import config as cfgmod
 from fem_rbc import scene
@@ -10,6 +16,10 @@ from fem_rbc.stability import explicit_dt_for_case
 #: (benchmarks/results/ns_vs_stokes.jsonl, 2026-12-15; incremental splitting): wall time to the
 #: steady angle (62.3 s against 18.1 s) and the angle difference (23.103 against 23.136 deg)
 NS_COST_RATIO, NS_ANGLE_DIFF_DEG, NEGLIGIBLE_RE = 3.4, 0.033, 0.1
+TABLE_WIDTH = 80
+#: the rows of the table's dimensionless groups: (key in info["groups"], label)
+GROUP_ROWS = (("Re", "Re"), ("Ca", "Ca"), ("confinement", "confinement"),
+              ("s_star", "s*"), ("lam", "lambda"), ("Phi", "Phi"))
 
 
 def model_advice(cfg: cfgmod.CaseConfig, re: float) -> str | None:
@@ -51,3 +61,58 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
                              if ph.shear_rate else None}
         scene.build_cells(cfg)  # wall / overlap checks
     return info
+
+
+def format_table(info: dict) -> str:
+    """The record of :func:`case_info` as a short two-column table, at most 80 characters wide."""
+    rows = [("case", info["case"]), *_setup_rows(info), *_group_rows(info["groups"]),
+            *_time_rows(info)]
+    if "stability" in info:
+        rows.append(("stability", stability_line(info["stability"])))
+    if "advice" in info:
+        rows.append(("advice", info["advice"]))
+    key_w = max(len(k) for k, _ in rows) + 2
+    lines = []
+    for key, value in rows:
+        wrapped = textwrap.wrap(str(value), TABLE_WIDTH - key_w) or [""]
+        lines.append(f"{key:<{key_w}}{wrapped[0]}")
+        lines.extend(" " * key_w + more for more in wrapped[1:])
+    return "\n".join(lines)
+
+
+def _setup_rows(info: dict) -> list[tuple[str, str]]:
+    r, m = info["resolved"], info["mesh"]
+    ch, flow = r["channel"], r["flow"]
+    drive = {"shear": f"shear at {flow['shear_rate_per_s']:g} /s",
+             "poiseuille": f"poiseuille, u_max {flow['u_max_cm_s']:g} cm/s"}.get(
+        flow["drive"], flow["drive"])
+    nx, ny = m["lattice"]
+    return [("channel", f"{ch['length_um']:g} x {ch['height_um']:g} um (L x H), "
+                        f"{ch['points_per_10um']} points per 10 um, h = {m['h_um']:g} um"),
+            ("grid", f"{nx} x {ny} lattice, {m['reduced_unknowns']} unknowns"),
+            ("flow", f"{flow['model']}, {flow['element']}, {drive}")]
+
+
+def _group_rows(groups: dict) -> list[tuple[str, str]]:
+    return [(label, "-" if groups.get(key) is None else f"{groups[key]:.4g}")
+            for key, label in GROUP_ROWS]
+
+
+def _time_rows(info: dict) -> list[tuple[str, str]]:
+    t = info["resolved"]["time"]
+    end = f"{t['end_time_ms']:g} ms" + (" (or when steady)" if t["stop_when_steady"] else "")
+    per_strain = info.get("stability", {}).get("steps_per_unit_strain")
+    steps = f"{info['steps']}" + (f" ({per_strain:.4g} per unit strain)" if per_strain else "")
+    return [("dt", f"{info['code_units']['dt_us']:.4g} us"), ("end time", end), ("steps", steps)]
+
+
+def stability_line(st: dict) -> str:
+    """The explicit coupling's estimated step limit against dt, and whether it binds."""
+    ratio = st["dt_over_explicit_limit"]
+    limit = st["explicit_max_dt_us"]
+    line = f"{st['scheme']}: dt is {ratio:.3g}x the explicit limit ~{limit:.3g} us"
+    if not st["binding"]:
+        return line + " (not binding)"
+    if ratio <= 1:
+        return line + " (within it)"
+    return line + ": expect instability; reduce time.dt_ms or use ib.scheme: implicit"

@@ -18,7 +18,7 @@ PURE = ["fem_rbc.config", "fem_rbc.units", "fem_rbc.grid", "fem_rbc.guards", "fe
         "fem_rbc.bodies.membrane", "fem_rbc.coupling", "fem_rbc.coupling.transfer",
         "fem_rbc.coupling.explicit", "fem_rbc.coupling.implicit", "fem_rbc.coupling.greens",
         "fem_rbc.flow.model", "fem_rbc.simulation", "fem_rbc.analysis.theory",
-        "fem_rbc.analysis.steady", "fem_rbc.io.outputs"]
+        "fem_rbc.analysis.steady", "fem_rbc.io.outputs", "fem_rbc.quiet"]
 BLOCKED = ["dolfinx", "ufl", "basix", "ffcx", "petsc4py", "dolfinx_mpc", "gmsh"]
 
 SCRIPT = """

@@ -122,9 +122,9 @@ def render(folder: Path, frames=None) -> Path:
     path = folder / "render.png"
     outlines = [] if frames is None else list(frames[1][-1])
     try:
-        import pyvista as pv
+        from fem_rbc import quiet
 
-        pv.OFF_SCREEN = True
+        pv = quiet.pyvista()  # offscreen; VTK's X-display probe warning hidden
         grid = pv.ImageData(dimensions=(nx, ny1, 1), spacing=(h, h, 1.0)) \
             if hasattr(pv, "ImageData") else pv.UniformGrid(dims=(nx, ny1, 1), spacing=(h, h, 1))
         grid.point_data["|u| [m/s]"] = speed.ravel()

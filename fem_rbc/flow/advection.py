@@ -15,9 +15,10 @@ fine lattice triangulation T_h; M is the diagonal (trapezoidal) mass, h^2 per fr
 scheme is explicit.  Both elements' velocity nodes are that lattice (P1-iso-P2 is this space;
 Taylor-Hood's P2 nodes on T_2h are the same nodes), so a Taylor-Hood velocity is advected as its
 P1 interpolant on T_h: P2's own vertex weights vanish under the trapezoidal rule (the P2
-space with its consistent mass is ``flow.advection: consistent``, fem_rbc.flow.advection_p2).  It is stable while tau <= c h/||U||_inf
-(§2.6.1): Q is chosen each step from the current velocity, Q = ceil(dt ||U||_inf / (c h)).  The
-wall rows keep their Dirichlet values (W_0h: U.n = 0 there, no inflow boundary).
+space with its consistent mass is ``flow.advection: consistent``, fem_rbc.flow.advection_p2).
+It is stable while tau <= c h/||U||_inf (§2.6.1): Q is chosen each step from the current
+velocity, Q = ceil(dt ||U||_inf / (c h)).  The wall rows keep their Dirichlet values (W_0h:
+U.n = 0 there, no inflow boundary).
 
 The two forms are evaluated exactly, not by FE assembly: every triangle of T_h is one of two
 congruent right triangles, grad phi is constant on it and U linear, so with the P1 integrals

@@ -1,0 +1,53 @@
+"""`fem-rbc info CASE`: a short table for a person; `--json`: the whole record, for scripts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from fem_rbc import config
+from fem_rbc.cli import main
+from fem_rbc.info import TABLE_WIDTH, case_info
+
+DEMO = Path(__file__).resolve().parent.parent / "cases" / "demo_shear.yaml"
+NS = ["--set", "flow.model=navier_stokes"]  # Re = 0.08: info advises Stokes
+
+
+def _info(capsys, *args: str) -> str:
+    assert main(["info", str(DEMO), *args]) == 0
+    cap = capsys.readouterr()
+    assert cap.err == ""
+    return cap.out
+
+
+def test_table(capsys):
+    out = _info(capsys, *NS)
+    rows, starts = {}, set()
+    for line in out.splitlines():
+        assert len(line) <= TABLE_WIDTH, line
+        key, _, value = line.partition("  ")
+        rows[key] = rows.get(key, "") + value.strip()  # key "" gathers the wrapped lines
+        starts.add(len(line) - len(line[len(key):].lstrip()))
+    assert len(starts) == 1  # aligned: every value (wrapped ones too) starts in one column
+    assert rows["case"] == "demo_shear"
+    assert rows["channel"].startswith("28 x 14 um (L x H), 40 points per 10 um, h = 0.25 um")
+    assert rows["flow"] == "navier_stokes, taylor_hood, shear at 500 /s"
+    groups = {"Re": "0.08167", "Ca": "0.4553", "confinement": "0.4", "s*": "0.7",
+              "lambda": "1", "Phi": "0"}
+    assert {k: rows[k] for k in groups} == groups
+    assert rows["dt"] == "5 us" and rows["end time"].startswith("20 ms")
+    assert rows["steps"].startswith("4000")
+    assert rows["stability"].startswith("implicit: dt is 150x the explicit limit ~0.0334 us")
+    assert rows["advice"].startswith("Re = 0.082: advection is negligible")
+
+
+def test_table_of_a_cell_free_case(capsys):
+    assert main(["info", str(DEMO.parent / "poiseuille_flow.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert "Ca           -" in out and "stability" not in out and "advice" not in out
+
+
+def test_json_is_the_whole_record(capsys):
+    out = _info(capsys, "--json", *NS)
+    assert json.loads(out) == json.loads(json.dumps(case_info(config.load(DEMO, NS[1:]))))
+    assert out == json.dumps(case_info(config.load(DEMO, NS[1:])), indent=2) + "\n"
