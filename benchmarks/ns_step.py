@@ -32,7 +32,7 @@ def meta() -> dict:
             "date": datetime.date.today().isoformat(), "loadavg_1min": os.getloadavg()[0]}
 
 
-def measure(grid: str, element: str, dt: float, n: int) -> dict:
+def measure(grid: str, element: str, dt: float, n: int, advection: str = "lattice") -> dict:
     L, H, ppu = GRIDS[grid]
     sp_ = make_spaces(ChannelGrid(L, H, ppu), element)
     mu = 1.2
@@ -47,7 +47,7 @@ def measure(grid: str, element: str, dt: float, n: int) -> dict:
     setup_stokes = time.perf_counter() - t0
     t0 = time.perf_counter()
     tm = Timer()
-    ns = LieNavierStokes(sp_, prm, tm, 0.5, u0)
+    ns = LieNavierStokes(sp_, prm, tm, 0.5, u0, advection=advection)
     setup_ns = time.perf_counter() - t0
     out = {}
     for name, model in (("stokes", stokes), ("ns", ns)):
@@ -60,7 +60,8 @@ def measure(grid: str, element: str, dt: float, n: int) -> dict:
             times.append(time.perf_counter() - t1)
         out[name] = float(np.median(times))
     parts = {k: v / (n + 1) for k, v in tm.totals.items()}
-    return {"benchmark": "ns_step", "grid": grid, "element": element, "dt_us": dt,
+    return {"benchmark": "ns_step", "grid": grid, "element": element, "advection": advection,
+            "dt_us": dt,
             "n_velocity_dofs": sp_.n_u, "stokes_step_s": out["stokes"], "ns_step_s": out["ns"],
             "ratio": out["ns"] / out["stokes"], "ns_parts_s": parts, "Q": ns.status()["Q"],
             "setup_stokes_s": setup_stokes, "setup_ns_s": setup_ns, **meta()}
@@ -71,9 +72,10 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--dt-us", type=float, default=5.0)
     args = ap.parse_args(argv)
+    variants = (("taylor_hood", "lattice"), ("p1_iso_p2", "lattice"), ("taylor_hood", "consistent"))
     for grid in GRIDS:
-        for element in ("taylor_hood", "p1_iso_p2"):
-            print(json.dumps(measure(grid, element, args.dt_us, args.steps)), flush=True)
+        for element, advection in variants:
+            print(json.dumps(measure(grid, element, args.dt_us, args.steps, advection)), flush=True)
 
 
 if __name__ == "__main__":
