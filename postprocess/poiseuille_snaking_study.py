@@ -42,8 +42,11 @@ Analysis (CSV columns), on d(gamma) = y_c - H/2 against the wall strain gamma = 
   ratio_per_period r: mean of A_{k+2}/A_k over the extrema (same side of the centre line, one
       period apart); with only two extrema (A_2/A_1)^2.  log_decrement = -ln r per period;
       decay_rate = log_decrement / period (per unit strain and per ms; negative: growing).
-  verdict: "snakes" if r >= 0.9 (no damping, as the text says of the ellipse under NS),
-      "damps" if r < 0.9, or if there are fewer than two extrema and |d| stayed below
+  ratio_last_period r_late: the same over the last period only (the last two same-side ratios;
+      r when there are fewer than four extrema): the release transient damps in every run, what
+      tells snaking from damping is whether the oscillation keeps its amplitude at the end.
+  verdict: "snakes" if r_late >= 0.9 (no damping, as the text says of the ellipse under NS),
+      "damps" if r_late < 0.9, or if there are fewer than two extrema and |d| stayed below
       0.1 |d(0)| over the last fifth of the run (settled without overshoot), else
       "undetermined (run longer)".  expected: the dissertation's statement for that run;
       agrees: verdict == expected.  periods_seen = (number of extrema - 1) / 2;
@@ -114,7 +117,8 @@ def oscillation(strain: np.ndarray, yc: np.ndarray, prominence: float = PROMINEN
     d = yc - sr.H / 2
     d0 = d[0]
     res: dict = {"first_crossing_strain": None, "n_extrema": 0, "extrema": "",
-                 "period_strain": None, "ratio_per_period": None, "log_decrement": None,
+                 "period_strain": None, "ratio_per_period": None, "ratio_last_period": None,
+                 "log_decrement": None,
                  "decay_rate_per_strain": None, "amp_first_um": None, "amp_last_um": None,
                  "overshoot_ratio": None,
                  "periods_seen": 0.0}
@@ -149,10 +153,11 @@ def oscillation(strain: np.ndarray, yc: np.ndarray, prominence: float = PROMINEN
         return res
     period = 2 * float(np.mean(np.diff(gs)))
     r = float(np.mean(A[2:] / A[:-2])) if len(ext) >= 3 else float((A[1] / A[0]) ** 2)
+    late = float(np.mean(A[-2:] / A[-4:-2])) if len(ext) >= 4 else r
     dec = -math.log(r) if r > 0 else None
-    res.update(period_strain=period, ratio_per_period=r, log_decrement=dec,
-               decay_rate_per_strain=None if dec is None else dec / period,
-               verdict="snakes" if r >= SNAKE_RATIO else "damps")
+    res.update(period_strain=period, ratio_per_period=r, ratio_last_period=late,
+               log_decrement=dec, decay_rate_per_strain=None if dec is None else dec / period,
+               verdict="snakes" if late >= SNAKE_RATIO else "damps")
     return res
 
 
@@ -185,8 +190,8 @@ def plot_trajectories(results: list[sr.Result], rows: list[dict], path: Path) ->
             m = r.run.params["model"]
             g = r.cells["strain"]
             lab = "Navier-Stokes" if m == "ns" else "Stokes"
-            rr = row["ratio_per_period"]
-            lab += f": {row['verdict']}" + (f", r = {rr:.3g}/period, T = "
+            rr, rl = row["ratio_per_period"], row["ratio_last_period"]
+            lab += f": {row['verdict']}" + (f", r = {rr:.3g} (last {rl:.3g})/period, T = "
                                              f"{row['period_strain']:.3g}" if rr else "")
             a.plot(g, r.cells["yc"] - sr.H / 2, label=lab, **STYLE[m])
             for e in filter(None, row["extrema"].split(";")):
@@ -264,9 +269,10 @@ def main(argv=None) -> int:
     plot_trajectories(results, rows, args.docs / "poiseuille_snaking_trajectories.png")
     plot_snapshots(results, rows, args.docs / "poiseuille_snaking_snapshots.png")
     for row in rows:
-        rr = row["ratio_per_period"]
+        rr, rl = row["ratio_per_period"], row["ratio_last_period"]
         print(f"{row['name']}: {row['status']}, strain {row['strain_end']:.4g}, "
-              f"{row['n_extrema']} extrema, r = {'-' if rr is None else f'{rr:.3g}'}/period, "
+              f"{row['n_extrema']} extrema, r = {'-' if rr is None else f'{rr:.3g}'}/period "
+              f"(last period {'-' if rl is None else f'{rl:.3g}'}), "
               f"{row['verdict']} (dissertation: {row['expected']})")
     print(args.docs / "poiseuille_snaking_trajectories.png")
     return 0

@@ -32,6 +32,21 @@ def test_oscillation_period_and_decrement(lam, verdict):
     assert o["verdict"] == verdict
 
 
+def test_oscillation_settling_on_a_limit_cycle_snakes():
+    """Amplitude 0.2 + 1.8 exp(-g/40): the release transient decays (mean ratio per period
+    well under 0.9) but the oscillation keeps 0.2 um at the end: over the last period the two
+    same-side ratios are (0.2 + 1.8 e^-8.75)/(0.2 + 1.8 e^-6.25) = 0.984 and
+    (0.2 + 1.8 e^-7.5)/(0.2 + 1.8 e^-5) = 0.948, mean 0.966; a pure decay exp(-g/80) damps."""
+    amp = 0.2 + 1.8 * np.exp(-G / 40)
+    o = snaking.oscillation(G, 5 - amp * np.cos(2 * np.pi * G / 100))
+    assert o["ratio_per_period"] < 0.9
+    assert o["ratio_last_period"] == pytest.approx(0.966, abs=0.005)
+    assert o["verdict"] == "snakes"
+    decaying = snaking.oscillation(G, 5 - 1.8 * np.exp(-G / 80) * np.cos(2 * np.pi * G / 100))
+    assert decaying["ratio_last_period"] == pytest.approx(math.exp(-100 / 80), rel=1e-2)
+    assert decaying["verdict"] == "damps"
+
+
 def test_monotonic_approach_damps_and_short_run_is_undetermined():
     settled = snaking.oscillation(G, 5 - 2 * np.exp(-0.05 * G))
     assert settled["n_extrema"] == 0 and settled["verdict"] == "damps"
