@@ -246,25 +246,10 @@ def plot_snapshots(results: list[sr.Result], rows: list[dict], path: Path, n: in
 def main(argv=None) -> int:
     ap = sr.parser(__doc__, "results/poiseuille_snaking", 250.0, 0.04, len(DEFAULT))
     args = ap.parse_args(argv)
-    all_runs = runs(args.strain_per_step, args.wall_strain)
-    if args.list:
-        print("\n".join(f"{n}{'  (default)' if n in DEFAULT else ''}" for n in all_runs))
-        return 0
-    chosen = sr.select(all_runs, args.only, DEFAULT)
-    if args.dry_run:
-        sr.launch_all(chosen, args.out, 1, args.force, dry_run=True)
-        return 0
-    args.out.mkdir(parents=True, exist_ok=True)
-    if not args.plot_only:
-        sr.launch_all(chosen, args.out, args.jobs, args.force)
-    # the figures and CSV show every run found in --out (with --plot-only --only: those named)
-    pool = chosen if args.plot_only and args.only else all_runs.values()
-    results = [x for x in (sr.read(r, args.out) for r in pool) if x is not None]
-    if not results:
-        print(f"no results in {args.out}")
-        return 1
+    code, results = sr.run_and_read(args, runs(args.strain_per_step, args.wall_strain), DEFAULT)
+    if code is not None:
+        return code
     rows = rows_of(results)
-    args.docs.mkdir(parents=True, exist_ok=True)
     sr.write_csv(args.docs / "poiseuille_snaking.csv", rows)
     plot_trajectories(results, rows, args.docs / "poiseuille_snaking_trajectories.png")
     plot_snapshots(results, rows, args.docs / "poiseuille_snaking_snapshots.png")

@@ -198,6 +198,30 @@ def parser(doc: str, default_out: str, default_strain: float, default_sps: float
     return ap
 
 
+def run_and_read(args: argparse.Namespace, all_runs: dict[str, Run], default: list[str]
+                 ) -> tuple[int | None, list[Result]]:
+    """The common part of a study's main: --list, --dry-run, launching the chosen runs, then
+    the results to plot: every run found in --out (with --plot-only --only: those named).
+    Returns (exit code, []) when there is nothing to plot, else (None, results)."""
+    if args.list:
+        print("\n".join(f"{n}{'  (default)' if n in default else ''}" for n in all_runs))
+        return 0, []
+    chosen = select(all_runs, args.only, default)
+    if args.dry_run:
+        launch_all(chosen, args.out, 1, args.force, dry_run=True)
+        return 0, []
+    args.out.mkdir(parents=True, exist_ok=True)
+    if not args.plot_only:
+        launch_all(chosen, args.out, args.jobs, args.force)
+    pool = chosen if args.plot_only and args.only else all_runs.values()
+    results = [x for x in (read(r, args.out) for r in pool) if x is not None]
+    if not results:
+        print(f"no results in {args.out}")
+        return 1, []
+    args.docs.mkdir(parents=True, exist_ok=True)
+    return None, results
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
     if not rows:
         return
