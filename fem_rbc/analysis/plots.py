@@ -107,14 +107,32 @@ def _frames(folder: Path) -> tuple[np.ndarray, np.ndarray] | None:
     return (t, X) if len(t) else None
 
 
+def _add_arrows(pl, grid, u: np.ndarray, h: float, u_max: float, n_across: int = 8) -> None:
+    """Arrows of the velocity on a coarse subset of the lattice (n_across rows), their length
+    |u|/max|u| of the subset spacing."""
+    ny1, nx, _ = u.shape
+    rate = max(1, (ny1 - 1) // n_across)
+    vec = np.zeros((ny1 * nx, 3))
+    vec[:, :2] = u.reshape(-1, 2)
+    grid.point_data["u"] = vec
+    grid.point_data["|u|/max"] = np.linalg.norm(vec, axis=1) / (u_max or 1.0)
+    sub = grid.extract_subset((0, nx - 1, 0, ny1 - 1, 0, 0), rate=(rate, rate, 1))
+    import pyvista as pv
+
+    centred = pv.Arrow(start=(-0.5, 0.0, 0.0), direction=(1.0, 0.0, 0.0))
+    arrows = sub.glyph(orient="u", scale="|u|/max", factor=0.9 * rate * h, geom=centred)
+    pl.add_mesh(arrows, color="white", opacity=0.6, show_scalar_bar=False)
+
+
 def _save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
 
 
-def render(folder: Path, frames=None) -> Path:
-    """Velocity magnitude of the final state with the cell outlines (pyvista offscreen)."""
+def render(folder: Path, frames=None, width: int = 1400) -> Path:
+    """Velocity magnitude of the final state with arrows of the velocity and the cell outlines
+    (pyvista offscreen), framed on the channel with the colour bar beside it."""
     d = np.load(folder / "fluid_lattice.npz")
     u, h = d["u"], float(d["h"])
     ny1, nx, _ = u.shape
@@ -128,16 +146,28 @@ def render(folder: Path, frames=None) -> Path:
         grid = pv.ImageData(dimensions=(nx, ny1, 1), spacing=(h, h, 1.0)) \
             if hasattr(pv, "ImageData") else pv.UniformGrid(dims=(nx, ny1, 1), spacing=(h, h, 1))
         grid.point_data["|u| [m/s]"] = speed.ravel()
-        pl = pv.Plotter(off_screen=True, window_size=(1400, 500))
-        pl.add_mesh(grid, scalars="|u| [m/s]", cmap="viridis")
-        L = nx * h
+        L, H = nx * h, (ny1 - 1) * h
+        share = 0.82  # of the window width taken by the channel; the rest: the colour bar
+        height = int(min(max(share * width * H / L * 1.2, 200), 1000))
+        pl = pv.Plotter(off_screen=True, window_size=(width, height))
+        pl.add_mesh(grid, scalars="|u| [m/s]", cmap="viridis",
+                    scalar_bar_args={"vertical": True, "position_x": 0.87, "position_y": 0.1,
+                                     "height": 0.8, "width": 0.05})
+        _add_arrows(pl, grid, u, h, speed.max())
         for cell in outlines:
             x = np.mod(cell[:, 0], L)
-            pts = np.c_[x, cell[:, 1], np.full(len(x), 0.01)]
+            pts = np.c_[x, cell[:, 1], np.full(len(x), 0.02)]
             pts = np.vstack([pts, pts[:1]])
             pl.add_lines(pts, color="white", width=3, connected=True)
         pl.view_xy()
-        pl.camera.zoom(1.3)
+        pl.enable_parallel_projection()
+        margin = 0.03  # of the visible width, left of the channel
+        scale = max(L / (share - margin) / 2 * height / width, H / 2 * 1.08)  # half height
+        visible_w = 2 * scale * width / height
+        centre = (visible_w * (0.5 - margin), H / 2, 0.0)
+        pl.camera.focal_point = centre
+        pl.camera.position = (centre[0], centre[1], 10.0 * L)
+        pl.camera.parallel_scale = scale
         pl.screenshot(str(path))
         pl.close()
     except Exception:  # no GL available: fall back to matplotlib
