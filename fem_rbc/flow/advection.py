@@ -39,29 +39,30 @@ import scipy.sparse as sp
 from fem_rbc.flow.constraints import Reduction
 from fem_rbc.grid import ChannelGrid
 
+# corners (di, dj) of the lower and the upper triangle of a lattice square, counter-clockwise,
+# for each diagonal direction (+1: the squares are cut along "/", -1: along "\\")
+TRIANGLE_CORNERS = {1: (((0, 0), (1, 0), (1, 1)), ((0, 0), (1, 1), (0, 1))),
+                    -1: (((0, 0), (1, 0), (0, 1)), ((1, 0), (1, 1), (0, 1)))}
+
+
+def substeps(speed: float, dt: float, cfl: float, h: float) -> int:
+    """Q with tau = dt/Q <= cfl h / ||U||_inf (§2.6.1), for ||U||_inf = ``speed``."""
+    return max(1, math.ceil(dt * speed / (cfl * h)))
+
 
 def lattice_triangles(grid: ChannelGrid, diagonal: int) -> np.ndarray:
-    """(n_T, 3) lattice node ids (node = j nx + i, periodic in i) of the triangles of T_h,
-    counter-clockwise, first the lower then the upper triangle of every square; ``diagonal``
-    +1 cuts each square along "/", -1 along "\\"."""
+    """(n_T, 3) lattice node ids (node = j nx + i, periodic in i) of the triangles of T_h
+    (TRIANGLE_CORNERS), first the lower then the upper triangle of every square."""
     nx, ny = grid.nx, grid.ny
     j, i = np.divmod(np.arange(nx * ny), nx)
-
-    def node(di, dj):
-        return (j + dj) * nx + (i + di) % nx
-
-    n00, n10, n01, n11 = node(0, 0), node(1, 0), node(0, 1), node(1, 1)
-    tris = [(n00, n10, n11), (n00, n11, n01)] if diagonal > 0 else \
-        [(n00, n10, n01), (n10, n11, n01)]
-    return np.concatenate([np.stack(t, axis=1) for t in tris])
+    return np.concatenate([np.stack([(j + dj) * nx + (i + di) % nx for di, dj in tri], axis=1)
+                           for tri in TRIANGLE_CORNERS[diagonal]])
 
 
 def _family_gradients(diagonal: int, h: float) -> list[np.ndarray]:
     """(3, 2) gradients of the barycentric functions of the lower and the upper triangle."""
-    corners = {1: [((0, 0), (1, 0), (1, 1)), ((0, 0), (1, 1), (0, 1))],
-               -1: [((0, 0), (1, 0), (0, 1)), ((1, 0), (1, 1), (0, 1))]}[diagonal]
     out = []
-    for tri in corners:
+    for tri in TRIANGLE_CORNERS[diagonal]:
         x = np.array(tri, dtype=float) * h
         e1, e2 = x[1] - x[0], x[2] - x[0]
         det = e1[0] * e2[1] - e1[1] * e2[0]
@@ -127,14 +128,14 @@ class WaveAdvection:
         self.maps = [_block_maps(g) for g in _family_gradients(diagonal, grid.h)]
         self.pattern = _Pattern([tri[: self.half], tri[self.half:]], grid.nx * (grid.ny + 1))
         self.c_int = grid.h ** 2 / 24.0  # |T|/12
-        self.free = np.arange(grid.nx, grid.nx * grid.ny)  # interior rows 0 < j < ny
+        self.free = slice(grid.nx, grid.nx * grid.ny)  # interior rows 0 < j < ny
         self.m_inv = 1.0 / grid.h ** 2  # trapezoidal mass of every free node
         self.last_q = 0
 
     def substeps(self, U: np.ndarray, dt: float) -> int:
-        """Q with tau = dt/Q <= cfl h / ||U||_inf (§2.6.1); U per lattice node (n, 2)."""
+        """Q of (2.46) for U per lattice node (n, 2)."""
         speed = float(np.hypot(U[:, 0], U[:, 1]).max()) if U.size else 0.0
-        return max(1, math.ceil(dt * speed / (self.cfl * self.grid.h)))
+        return substeps(speed, dt, self.cfl, self.grid.h)
 
     def weights(self, U: np.ndarray) -> np.ndarray:
         """(9, n_T) per-triangle int_T U U^T (xx, xy, yy) and int_T U lambda_k (x for k = 0..2,

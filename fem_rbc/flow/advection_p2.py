@@ -40,18 +40,16 @@ O(tau^2).
 
 from __future__ import annotations
 
-import math
-
 import dolfinx.fem
 import numpy as np
 import ufl
 from mpi4py import MPI
-from petsc4py import PETSc
 
+from fem_rbc.flow.advection import substeps
 from fem_rbc.flow.constraints import Reduction
 from fem_rbc.flow.fields import assemble_load, to_function
 from fem_rbc.flow.spaces import FlowSpaces
-from fem_rbc.flow.stokes import _petsc_matrix, assemble_scipy
+from fem_rbc.flow.stokes import ComponentCholesky, assemble_scipy
 
 #: measured stability edge of tau |U|/h, worst flow direction (see the module docstring)
 STABILITY_EDGE = 0.366
@@ -81,30 +79,13 @@ class ConsistentAdvection:
         self.last_q = 0
         u = ufl.TrialFunction(V)
         mass = assemble_scipy(ufl.inner(u, v) * ufl.dx, comm)
-        if comm.rank == 0:
-            self.ksp, self.x, self.b = self._factorise((self.Kt @ mass @ red.K_u)[0::2, 0::2])
-
-    @staticmethod
-    def _factorise(m_scalar) -> tuple:
-        """Cholesky factor of the scalar reduced mass (nested dissection; PETSc's own, see the
-        module docstring)."""
-        M = _petsc_matrix(m_scalar.tocsr())
-        M.setOption(PETSc.Mat.Option.SPD, True)
-        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
-        ksp.setOperators(M)
-        ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("cholesky")
-        pc.setFactorSolverType("petsc")
-        pc.setFactorOrdering("nd")
-        ksp.setUp()
-        x, b = M.createVecs()
-        return ksp, x, b
+        if comm.rank == 0:  # M = diag(M_s, M_s) in the unknowns' order 2 r + c
+            self.mass = ComponentCholesky((self.Kt @ mass @ red.K_u).tocsr())
 
     def substeps(self, U: np.ndarray, dt: float) -> int:
-        """Q with tau = dt/Q <= cfl h / ||U||_inf (§2.6.1)."""
+        """Q of (2.46) for a full velocity vector U."""
         speed = float(np.hypot(U[0::2], U[1::2]).max()) if U.size else 0.0
-        return max(1, math.ceil(dt * speed / (self.cfl * self.spaces.grid.h)))
+        return substeps(speed, dt, self.cfl, self.spaces.grid.h)
 
     def _reduced(self, u: np.ndarray) -> np.ndarray:
         """Free unknowns of a full velocity vector (periodic pairs averaged)."""
@@ -119,11 +100,7 @@ class ConsistentAdvection:
         load = assemble_load(form, self.spaces.V, self.comm)
         out = np.empty_like(phi_r)
         if self.comm.rank == 0:
-            rhs = (self.Kt @ load).reshape(-1, 2)
-            for c in range(2):  # M = diag(M_s, M_s) in the unknowns' order 2 r + c
-                self.b.getArray()[:] = rhs[:, c]
-                self.ksp.solve(self.b, self.x)
-                out[c::2] = self.x.getArray()
+            out[:] = self.mass.solve(self.Kt @ load)
         if self.comm.size > 1:
             self.comm.Bcast(out, root=0)
         return out

@@ -8,9 +8,10 @@
 
 The projection is the saddle-point problem of scheme 2.40 with mu = 0 (velocity mass matrix and
 divergence), the diffusion a vector Helmholtz problem; both have constant coefficients, so both
-are assembled and factorised once (MUMPS LDL^T / Cholesky on the constraint-reduced unknowns of
-fem_rbc.flow.constraints).  A parallel flow (Poiseuille, Couette start-up) is divergence-free and
-not advected, so the splitting then equals non-stationary Stokes (eq. 2.40, alpha = 1).
+are assembled and factorised once on the constraint-reduced unknowns of fem_rbc.flow.constraints
+(MUMPS LDL^T for the projection; PETSc's Cholesky of one component block for the diffusion).
+A parallel flow (Poiseuille, Couette start-up) is divergence-free and not advected, so the
+splitting then equals non-stationary Stokes (eq. 2.40, alpha = 1).
 """
 
 from __future__ import annotations
@@ -18,14 +19,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import scipy.sparse as sp
 from mpi4py import MPI
-from petsc4py import PETSc
 
 from fem_rbc.flow.advection_registry import build_advection
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces
-from fem_rbc.flow.stokes import StokesParams, StokesSolver, _petsc_matrix
+from fem_rbc.flow.stokes import ComponentCholesky, StokesParams, StokesSolver
 from fem_rbc.timing import Timer
 
 
@@ -33,11 +32,8 @@ class Diffusion:
     """(rho/dt M + mu A) u = rho/dt M u* + f_p + f_B on the free velocity unknowns (2.31).
 
     With constant mu and the Laplacian form of the viscous term the operator acts on each
-    velocity component alone (the reduced unknowns are interleaved x, y per lattice node), so
-    one scalar Helmholtz matrix is factorised once and each component back-substituted with it.
-    The factor is PETSc's own sparse Cholesky with nested-dissection ordering: at 100 x 10 um,
-    64 points per 10 um, Taylor-Hood (41k unknowns) one back-substitution measured 2.4 ms
-    against about 5 ms for MUMPS, and 19.4 ms for both components of the vector operator."""
+    velocity component alone, so it is factorised once as one scalar block
+    (fem_rbc.flow.stokes.ComponentCholesky)."""
 
     def __init__(self, base: StokesSolver, params: StokesParams):
         self.base, self.comm = base, base.comm
@@ -52,26 +48,13 @@ class Diffusion:
         fb[0::2], fb[1::2] = params.body_force
         self.fixed = Kt @ (m["M"] @ fb) - Kt @ (S @ red.g)  # body force and wall values
         self.KtBt = (Kt @ m["B"].T).tocsr()  # -int p div v: the pressure's load is -Bt p
-        self.S = _petsc_matrix(_component_block((Kt @ S @ red.K_u).tocsr()))
-        self.S.setOption(PETSc.Mat.Option.SPD, True)
-        self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
-        self.ksp.setOperators(self.S)
-        self.ksp.setType("preonly")
-        self.ksp.getPC().setType("cholesky")
-        self.ksp.getPC().setFactorOrdering("nd")
-        self.ksp.setUp()
-        self.x, self.b = self.S.createVecs()
+        self.helmholtz = ComponentCholesky((Kt @ S @ red.K_u).tocsr())
 
     def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
         """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
         u = np.empty(self.base.spaces.n_u)
         if self.comm.rank == 0:
-            x_r = np.empty_like(rhs_r)
-            for c in (0, 1):
-                self.b.getArray()[:] = rhs_r[c::2]
-                self.ksp.solve(self.b, self.x)
-                x_r[c::2] = self.x.getArray()
-            u[:] = self.base.red.K_u @ x_r + g
+            u[:] = self.base.red.K_u @ self.helmholtz.solve(rhs_r) + g
         if self.comm.size > 1:
             self.comm.Bcast(u, root=0)
         return u
@@ -92,16 +75,6 @@ class Diffusion:
             if p is not None:
                 rhs -= self.KtBt @ p
         return self._solve(rhs, self.base.red.g)
-
-
-def _component_block(S_r: sp.csr_matrix) -> sp.csr_matrix:
-    """The scalar operator of a reduced vector operator that acts on each component alone and
-    equally (interleaved unknowns); raises if it couples the components."""
-    xx, yy, xy = S_r[0::2, 0::2], S_r[1::2, 1::2], S_r[0::2, 1::2]
-    scale = abs(S_r).max()
-    if abs(xy).max() > 1e-14 * scale or abs(xx - yy).max() > 1e-12 * scale:
-        raise ValueError("the diffusion operator couples the velocity components")
-    return xx.tocsr()
 
 
 class LieNavierStokes:

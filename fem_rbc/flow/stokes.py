@@ -81,6 +81,41 @@ def _petsc_matrix(A: sp.csr_matrix) -> PETSc.Mat:
                            A.data), comm=PETSc.COMM_SELF)
 
 
+class ComponentCholesky:
+    """Solves S x = b for a reduced SPD vector operator S that acts on each velocity component
+    alone and equally (the unknowns are interleaved x, y per lattice node, fem_rbc.flow.
+    constraints): the constant-mu Helmholtz operator of (2.31), the velocity mass.  One scalar
+    block is factorised once by PETSc's own sparse Cholesky with nested-dissection ordering
+    (at 41k unknowns its back-substitution measured 2.4 ms against about 5 ms for MUMPS), and
+    each component is back-substituted with it.  Rank-0 linear algebra (COMM_SELF)."""
+
+    def __init__(self, S_r: sp.csr_matrix):
+        xx, yy, xy = S_r[0::2, 0::2], S_r[1::2, 1::2], S_r[0::2, 1::2]
+        scale = abs(S_r).max()
+        if abs(xy).max() > 1e-14 * scale or abs(xx - yy).max() > 1e-12 * scale:
+            raise ValueError("the operator couples the velocity components")
+        self.S = _petsc_matrix(xx.tocsr())
+        self.S.setOption(PETSc.Mat.Option.SPD, True)
+        self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        self.ksp.setOperators(self.S)
+        self.ksp.setType("preonly")
+        pc = self.ksp.getPC()
+        pc.setType("cholesky")
+        pc.setFactorSolverType("petsc")
+        pc.setFactorOrdering("nd")
+        self.ksp.setUp()
+        self.x, self.b = self.S.createVecs()
+
+    def solve(self, rhs_r: np.ndarray) -> np.ndarray:
+        """x_r of S x_r = rhs_r (reduced, interleaved components)."""
+        x_r = np.empty_like(rhs_r)
+        for c in (0, 1):
+            self.b.getArray()[:] = rhs_r[c::2]
+            self.ksp.solve(self.b, self.x)
+            x_r[c::2] = self.x.getArray()
+        return x_r
+
+
 class StokesSolver:
     """Factorised generalised Stokes operator of scheme 2.40 on a periodic channel.
 
