@@ -26,14 +26,17 @@ from pathlib import Path
 
 import numpy as np
 
+from fem_rbc import units
+from fem_rbc.analysis.plots import read_cells_csv
+
 ROOT = Path(__file__).resolve().parent.parent
 H = 10.0  # channel height [um]
 MODELS = {"stokes": "stokes", "ns": "navier_stokes"}
 
 
 def wall_shear_rate_per_us(u_max_cm_s: float) -> float:
-    """G = 4 u_max / H in 1/us (u_max in cm/s: 1 cm/s = 1e-2 um/us)."""
-    return 4.0 * u_max_cm_s * 1e-2 / H
+    """G = 4 u_max / H in 1/us (code units, fem_rbc.units) for u_max in cm/s."""
+    return units.poiseuille_wall_shear_rate(units.from_cgs(u_max_cm_s, "velocity"), H)
 
 
 @dataclass
@@ -168,10 +171,9 @@ def read(run: Run, out: Path) -> Result | None:
     f = folder / "cells.csv"
     if s is None or not f.exists():
         return None
-    d = np.genfromtxt(f, delimiter=",", names=True)
-    if d.size == 0:
+    cells = read_cells_csv(f)
+    if not len(cells["t"]):
         return None
-    cells = {k: np.atleast_1d(d[k]).astype(float) for k in d.dtype.names}
     return Result(run, folder, s, cells)
 
 
