@@ -107,18 +107,17 @@ def _frames(folder: Path) -> tuple[np.ndarray, np.ndarray] | None:
     return (t, X) if len(t) else None
 
 
-def _add_arrows(pl, grid, u: np.ndarray, h: float, u_max: float, n_across: int = 8) -> None:
-    """Arrows of the velocity on a coarse subset of the lattice (n_across rows), their length
-    |u|/max|u| of the subset spacing."""
+def _add_arrows(pv, pl, grid, u: np.ndarray, speed: np.ndarray, h: float,
+                n_across: int = 8) -> None:
+    """Arrows of the velocity on a coarse subset of the lattice (n_across rows), centred on
+    their nodes, their length |u|/max|u| of the subset spacing."""
     ny1, nx, _ = u.shape
     rate = max(1, (ny1 - 1) // n_across)
     vec = np.zeros((ny1 * nx, 3))
     vec[:, :2] = u.reshape(-1, 2)
     grid.point_data["u"] = vec
-    grid.point_data["|u|/max"] = np.linalg.norm(vec, axis=1) / (u_max or 1.0)
+    grid.point_data["|u|/max"] = speed.ravel() / (speed.max() or 1.0)
     sub = grid.extract_subset((0, nx - 1, 0, ny1 - 1, 0, 0), rate=(rate, rate, 1))
-    import pyvista as pv
-
     centred = pv.Arrow(start=(-0.5, 0.0, 0.0), direction=(1.0, 0.0, 0.0))
     arrows = sub.glyph(orient="u", scale="|u|/max", factor=0.9 * rate * h, geom=centred)
     pl.add_mesh(arrows, color="white", opacity=0.6, show_scalar_bar=False)
@@ -153,7 +152,7 @@ def render(folder: Path, frames=None, width: int = 1400) -> Path:
         pl.add_mesh(grid, scalars="|u| [m/s]", cmap="viridis",
                     scalar_bar_args={"vertical": True, "position_x": 0.87, "position_y": 0.1,
                                      "height": 0.8, "width": 0.05})
-        _add_arrows(pl, grid, u, h, speed.max())
+        _add_arrows(pv, pl, grid, u, speed, h)
         for cell in outlines:
             x = np.mod(cell[:, 0], L)
             pts = np.c_[x, cell[:, 1], np.full(len(x), 0.02)]
