@@ -26,7 +26,19 @@ from fem_rbc.flow.lie_ns import LieNavierStokes
 from fem_rbc.flow.stokes import StokesModel, StokesParams, StokesSolver
 from fem_rbc.timing import Timer
 from tests.conftest import cached_spaces
-from tests.flow.test_lie_ns import K_M, MU, U0, H, L, _drives, _profile, _us
+from tests.flow.test_lie_ns import (
+    MU,
+    MU_M,
+    RHO_M,
+    U0,
+    H,
+    L,
+    _drives,
+    _Manufactured,
+    _profile,
+    _us,
+    _us_ufl,
+)
 
 TH = "taylor_hood"
 
@@ -152,39 +164,7 @@ def test_cfl_edge():
 
 # --- manufactured Navier-Stokes solution, advection-dominated ---------------------------------
 
-AMP, MU_A = 10.0, 0.1  # u = AMP cos(t) u_s: Re = AMP max|u_s| H / nu = 310
-
-
-def _us_ufl(X):
-    import ufl
-
-    return ufl.as_vector([ufl.pi / H * ufl.sin(2 * ufl.pi * X[1] / H) * ufl.cos(K_M * X[0]),
-                          K_M * ufl.sin(ufl.pi * X[1] / H) ** 2 * ufl.sin(K_M * X[0])])
-
-
-class _Forcing:
-    """f = u_t + u.grad u - nu Lap u + grad p for u = AMP cos(t) u_s, p = AMP cos(t) p_s (the
-    field of tests/flow/test_lie_ns.py, rho = 1), as the load at t^{n+1}."""
-
-    def __init__(self, sp_, dt: float):
-        import dolfinx.fem
-        import ufl
-
-        self.V, self.dt = sp_.V, dt
-        self.t = dolfinx.fem.Constant(sp_.mesh, 0.0)
-        X = ufl.SpatialCoordinate(sp_.mesh)
-        us = AMP * _us_ufl(X)
-        ps = AMP * ufl.cos(K_M * X[0]) * ufl.cos(ufl.pi * X[1] / H)
-        g, dg = ufl.cos(self.t), -ufl.sin(self.t)
-        f = dg * us + g * g * ufl.grad(us) * us - MU_A * g * ufl.div(ufl.grad(us)) \
-            + g * ufl.grad(ps)
-        self.form = dolfinx.fem.form(ufl.inner(f, ufl.TestFunction(sp_.V)) * ufl.dx)
-
-    def load(self, state):
-        from fem_rbc.flow.fields import assemble_load
-
-        self.t.value = state.t + self.dt
-        return assemble_load(self.form, self.V)
+AMP = 10.0  # u = AMP cos(t) u_s (MU_M = 0.1, RHO_M = 1): Re = AMP max|u_s| H / nu = 310
 
 
 def _ns_velocity(advection: str, ppu: int, dt: float, T: float) -> np.ndarray:
@@ -192,9 +172,9 @@ def _ns_velocity(advection: str, ppu: int, dt: float, T: float) -> np.ndarray:
     x, y = sp_.u_nodes[:, 0], sp_.u_nodes[:, 1]
     u0 = np.zeros(sp_.n_u)
     u0[0::2], u0[1::2] = _us(x, y)
-    ns = LieNavierStokes(sp_, StokesParams(mu=MU_A, rho=1.0, alpha=1, dt=dt), Timer(), 0.5,
+    ns = LieNavierStokes(sp_, StokesParams(mu=MU_M, rho=RHO_M, alpha=1, dt=dt), Timer(), 0.5,
                          AMP * u0, incremental=True, advection=advection)
-    forcing = _Forcing(sp_, dt)
+    forcing = _Manufactured(sp_, dt, AMP)
     s = ns.initial_state(None)
     for _ in range(int(round(T / dt))):
         s = ns.step(s, forcing)

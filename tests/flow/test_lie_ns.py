@@ -139,25 +139,32 @@ def _us(x, y):
             K_M * np.sin(np.pi * y / H) ** 2 * np.sin(K_M * x))
 
 
-class _Manufactured:
-    """f = rho (u_t + u.grad u) - mu Lap u + grad p for u = cos(t) u_s, p = cos(t) p_s (the
-    manufactured periodic Stokes field u_s, p_s), as the forcing of the splitting: the load at
-    t^{n+1}, where the diffusion step (2.31) is implicit."""
+def _us_ufl(X):
+    """u_s of _us as a UFL vector of the coordinates X."""
+    import ufl
 
-    def __init__(self, sp_, dt: float):
+    return ufl.as_vector([ufl.pi / H * ufl.sin(2 * ufl.pi * X[1] / H) * ufl.cos(K_M * X[0]),
+                          K_M * ufl.sin(ufl.pi * X[1] / H) ** 2 * ufl.sin(K_M * X[0])])
+
+
+class _Manufactured:
+    """f = rho (u_t + u.grad u) - mu Lap u + grad p for u = amp cos(t) u_s, p = amp cos(t) p_s
+    (the manufactured periodic Stokes field u_s, p_s), as the forcing of the splitting: the load
+    at t^{n+1}, where the diffusion step (2.31) is implicit."""
+
+    def __init__(self, sp_, dt: float, amp: float = 1.0):
         import dolfinx.fem
         import ufl
 
         self.V, self.dt = sp_.V, dt
         self.t = dolfinx.fem.Constant(sp_.mesh, 0.0)
         x = ufl.SpatialCoordinate(sp_.mesh)
-        us = ufl.as_vector([ufl.pi / H * ufl.sin(2 * ufl.pi * x[1] / H) * ufl.cos(K_M * x[0]),
-                            K_M * ufl.sin(ufl.pi * x[1] / H) ** 2 * ufl.sin(K_M * x[0])])
-        ps = ufl.cos(K_M * x[0]) * ufl.cos(ufl.pi * x[1] / H)
+        us = amp * _us_ufl(x)
+        ps = amp * ufl.cos(K_M * x[0]) * ufl.cos(ufl.pi * x[1] / H)
         g, dg = ufl.cos(self.t), -ufl.sin(self.t)
         f = RHO_M * (dg * us + g * g * ufl.grad(us) * us) - MU_M * g * ufl.div(ufl.grad(us)) \
             + g * ufl.grad(ps)
-        self.form = ufl.inner(f, ufl.TestFunction(sp_.V)) * ufl.dx
+        self.form = dolfinx.fem.form(ufl.inner(f, ufl.TestFunction(sp_.V)) * ufl.dx)
 
     def load(self, state):
         from fem_rbc.flow.fields import assemble_load
