@@ -22,9 +22,11 @@ from fem_rbc.flow.model import FlowModel
 
 
 class GreensTable:
-    """T[par, c_src, c_tgt, di, j_src, j_tgt]: velocity component c_tgt at lattice node
+    """T[par, c_src, c_tgt, j_src, j_tgt, di]: velocity component c_tgt at lattice node
     (i_src + di, j_tgt) for a unit load on component c_src at node (i_src, j_src), i_src = par
-    (mod 2)."""
+    (mod 2).  di is the last axis: the nodes in a kernel's support are neighbours in x, so
+    their entries are neighbours in memory (the gather of ``mobility`` is bound by memory
+    access)."""
 
     def __init__(self, flow: FlowModel):
         """Columns from ``flow.solve`` minus the cell-free flow (stationary Stokes), or from
@@ -36,7 +38,7 @@ class GreensTable:
         nx, ny = g.nx, g.ny
         self.symmetric = flow.traits.linear  # a Stokes operator: M = M^T
         self.nx, self.ny = nx, ny
-        self.T = np.zeros((2, 2, 2, nx, ny + 1, ny + 1))
+        self.T = np.zeros((2, 2, 2, ny + 1, ny + 1, nx))
         if flow.traits.stationary:
             #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
             self.u_bg = flow.solve(None)[0]
@@ -57,7 +59,7 @@ class GreensTable:
                     load[js * nx + par, cs] = 1.0
                     resp = response(flow.lattice_load(load)).reshape(ny + 1, nx, 2)
                     resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
-                    self.T[par, cs, :, :, js, :] = resp.transpose(2, 1, 0)
+                    self.T[par, cs, :, js, :, :] = resp.transpose(2, 0, 1)
 
     def mobility(self, W: sp.csr_matrix) -> np.ndarray:
         """M = W^T A^-1 W for the weight matrix W (n_nodes x M) of eq. 2.21/2.24; returns the
@@ -73,15 +75,20 @@ class GreensTable:
         Wt = W[rows].T.tocsr()  # Ws^T (M, n_s), sparse: about 16 entries per row
         nx, S = self.nx, self.ny + 1
         i, j = rows % nx, rows // nx
-        di = (i[:, None] - i[None, :]) % nx  # target a (rows) minus source b (cols)
-        # flat index of T[par_b, cb, ca, di, j_b, j_a] at cb = ca = 0, transposed (b, a)
-        base_t = (((i[None, :] % 2) * 4 * nx + di) * S * S + j[None, :] * S + j[:, None]).T
+        # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, laid out (b, a) in C
+        # order (so that the gathered G^T needs no copy for the sparse product), di = i_a - i_b
+        itype = np.int32 if self.T.size < 2**31 else np.int64
+        ib, jb = i[:, None].astype(itype), j[:, None].astype(itype)
+        base_t = i[None, :].astype(itype) - ib
+        base_t[base_t < 0] += nx
+        base_t += ((ib % 2) * (4 * S) + jb) * (S * nx) + j[None, :].astype(itype) * nx
         T = self.T.reshape(-1)
         m = W.shape[1]
         out = np.empty((m, 2, m, 2))
         pairs = ((0, 0), (1, 1), (0, 1)) if self.symmetric else ((0, 0), (1, 1), (0, 1), (1, 0))
         for ca, cb in pairs:
-            G_t = T[base_t + (2 * cb + ca) * nx * S * S]  # G^T, G[a, b]: at a (ca), load at b (cb)
+            # G^T, G[a, b]: at a (component ca) for a load at b (cb); offset by a view
+            G_t = T[(2 * cb + ca) * nx * S * S:].take(base_t)
             GW_t = Wt @ G_t  # (G Ws)^T, (M, n_s)
             out[:, ca, :, cb] = Wt @ GW_t.T
         if self.symmetric:
