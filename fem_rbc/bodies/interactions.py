@@ -137,6 +137,10 @@ def _newton_angle(t: np.ndarray, x: np.ndarray, y: np.ndarray, a: np.ndarray,
 def _foot(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
     """Body-frame points p (..., 2): signed distance s, unit outward normal n (..., 2) at the
     nearest surface point and the curvature kappa of the ellipse there."""
+    if np.all(a == b):  # circles: exact, no iteration
+        r = np.hypot(p[..., 0], p[..., 1])
+        n = p / np.maximum(r, TINY)[..., None]
+        return r - a, n, 1.0 / a + 0.0 * r
     x, y = np.abs(p[..., 0]), np.abs(p[..., 1])
     t = _newton_angle(_start_angle(x, y, a, b), x, y, a, b)
     c, s = np.cos(t), np.sin(t)
@@ -205,6 +209,9 @@ def membrane_particle(X: np.ndarray, G: np.ndarray, theta: np.ndarray, a: np.nda
     M, K = len(X), len(G)
     D = _wrap(X[:, None, :] - G[None, :, :], L)
     im, ik = np.nonzero(np.hypot(D[..., 0], D[..., 1]) < a + morse.s0)
+    if im.size == 0:  # no node within reach (the usual case): nothing to evaluate
+        return Contact(F_nodes=np.zeros((M, 2)), F_particles=np.zeros((K, 2)),
+                       T_particles=np.zeros(K), blocks=np.zeros((M, 2, 2)))
     D = D[im, ik]
     s, n, kappa = _ellipse_pairs(D, theta[ik], a[ik], b[ik])
     f = morse.force(s)
