@@ -1,0 +1,224 @@
+"""Signed distance to the membranes and the viscosity field of §2.7.1 (eqs. 2.74-2.75).
+
+Pure numpy/scipy/matplotlib (no dolfinx).
+
+* ``d(x)``: the signed shortest distance from a point to the cell membrane, the closed polygon
+  through the membrane nodes, POSITIVE INSIDE the cell and negative outside ("negative means the
+  node is outside the membrane"). Near two or more segments (or cells) the smallest distance
+  counts. The channel is periodic in x with period ``L``: every ring counts with its images
+  ``x + k L``; nodes may be unwrapped (outside ``[0, L)``), rings may straddle ``x = 0`` or
+  ``x = L``, node order may be clockwise or counter-clockwise.
+* eq. (2.74), the smoothed Heaviside ``theta(d)``: 0 for ``d < -2h``,
+  ``(1 + d/(2h) + sin(pi d/(2h))/pi)/2`` for ``|d| <= 2h``, 1 for ``d > 2h``;
+* eq. (2.75): ``mu(x) = mu_out + (mu_in - mu_out) theta(d(x))``.
+
+The distance is exact only within a band about the membranes (``theta`` needs no more than
+``band = 2h``): farther points get ``+band`` inside a cell, ``-band`` outside. Candidate segments
+come from a k-d tree on the segment midpoints, inside/outside from ``matplotlib.path.Path``
+restricted to each ring image's bounding box.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.path import Path
+from scipy.spatial import cKDTree
+
+__all__ = ["heaviside", "signed_distance", "viscosity", "indicator"]
+
+
+def heaviside(d: np.ndarray, h: float) -> np.ndarray:
+    """Smoothed Heaviside function of eq. (2.74).
+
+    Parameters
+    ----------
+    d : np.ndarray
+        Signed distances to the membrane (positive inside the cell).
+    h : float
+        Mesh size; the transition is ``2h`` wide on either side of the membrane.
+
+    Returns
+    -------
+    np.ndarray
+        ``theta(d)``, same shape as ``d``: exactly 0 for ``d <= -2h``, exactly 1 for
+        ``d >= 2h``, ``(1 + d/(2h) + sin(pi d/(2h))/pi)/2`` in between (eq. 2.74).
+    """
+    s = np.asarray(d, dtype=float) / (2.0 * h)
+    inner = 0.5 * (1.0 + s + np.sin(np.pi * s) / np.pi)
+    return np.where(s <= -1.0, 0.0, np.where(s >= 1.0, 1.0, inner))
+
+
+def _as_rings(rings: np.ndarray | list[np.ndarray]) -> list[np.ndarray]:
+    """The rings as a list of ``(N_k, 2)`` float arrays; one ``(N, 2)`` array is one ring."""
+    if isinstance(rings, np.ndarray):
+        if rings.size == 0:
+            return []
+        rings = [rings] if rings.ndim == 2 else list(rings)
+    return [np.asarray(r, dtype=float).reshape(-1, 2) for r in rings if len(r) > 0]
+
+
+def _images(ring: np.ndarray, L: float, band: float) -> list[np.ndarray]:
+    """The periodic images ``ring + (k L, 0)`` that reach ``[-band, L + band]`` in x."""
+    x_min, x_max = ring[:, 0].min(), ring[:, 0].max()
+    k_lo = int(np.ceil((-band - x_max) / L))
+    k_hi = int(np.floor((L + band - x_min) / L))
+    return [ring + np.array([k * L, 0.0]) for k in range(k_lo, k_hi + 1)]
+
+
+class _SortedX:
+    """Points sorted by x, to pick those in an axis-aligned box without a full scan."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = points
+        self.order = np.argsort(points[:, 0], kind="stable")
+        self.xs = points[self.order, 0]
+
+    def in_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Indices of the points in ``[lo_x, hi_x] x [lo_y, hi_y]``."""
+        i0, i1 = np.searchsorted(self.xs, lo[0], "left"), np.searchsorted(self.xs, hi[0], "right")
+        cand = self.order[i0:i1]
+        y = self.points[cand, 1]
+        return cand[(y >= lo[1]) & (y <= hi[1])]
+
+
+def _inside(sx: _SortedX, images: list[np.ndarray]) -> np.ndarray:
+    """Whether each point lies inside any of the polygons (bounding box, then ``Path``)."""
+    inside = np.zeros(len(sx.points), dtype=bool)
+    for poly in images:
+        cand = sx.in_box(poly.min(axis=0), poly.max(axis=0))
+        if cand.size:
+            path = Path(np.vstack([poly, poly[:1]]), closed=True)
+            inside[cand[path.contains_points(sx.points[cand])]] = True
+    return inside
+
+
+def _near(sx: _SortedX, images: list[np.ndarray], band: float) -> np.ndarray:
+    """Indices of the points within the bounding boxes of the images grown by ``band``."""
+    near = np.zeros(len(sx.points), dtype=bool)
+    for poly in images:
+        near[sx.in_box(poly.min(axis=0) - band, poly.max(axis=0) + band)] = True
+    return np.flatnonzero(near)
+
+
+def _nearest(points: np.ndarray, a: np.ndarray, b: np.ndarray, band: float) -> np.ndarray:
+    """Unsigned distance to the nearest segment ``[a_s, b_s]``, capped at ``band``."""
+    dist = np.full(len(points), float(band))
+    ab = b - a
+    half = 0.5 * np.hypot(ab[:, 0], ab[:, 1])
+    reach = band + half.max()
+    pairs = cKDTree(0.5 * (a + b)).sparse_distance_matrix(
+        cKDTree(points), reach, output_type="ndarray")
+    s, p = pairs["i"], pairs["j"]
+    if s.size == 0:
+        return dist
+    ap = points[p] - a[s]
+    seg = ab[s]
+    len2 = np.maximum(np.einsum("ij,ij->i", seg, seg), np.finfo(float).tiny)
+    t = np.clip(np.einsum("ij,ij->i", ap, seg) / len2, 0.0, 1.0)
+    r = ap - t[:, None] * seg
+    np.minimum.at(dist, p, np.hypot(r[:, 0], r[:, 1]))
+    return dist
+
+
+def signed_distance(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float,
+                    band: float) -> np.ndarray:
+    """Signed shortest distance ``d`` from points to the membranes (the ``d`` of eq. 2.74).
+
+    Parameters
+    ----------
+    points : np.ndarray
+        ``(P, 2)`` points in ``[0, L) x [0, H]``; x is wrapped into ``[0, L)``.
+    rings : np.ndarray or list of np.ndarray
+        The membranes: a list of ``(N_k, 2)`` node arrays, a stack ``(n, N, 2)`` or one
+        ``(N, 2)`` ring. Each is a closed polygon (last node joins the first), of either
+        orientation, possibly unwrapped in x; every periodic image ``x + k L`` counts.
+    L : float
+        Period of the channel in x.
+    band : float
+        Half-width of the band in which the distance is exact (``2h`` for eq. 2.74).
+
+    Returns
+    -------
+    np.ndarray
+        ``(P,)`` distances, positive inside a cell, negative outside, 0 on a membrane: the exact
+        distance to the nearest segment (over all rings and images) where it is below ``band``,
+        ``+band`` (inside) or ``-band`` (outside) elsewhere.
+    """
+    pts = np.array(points, dtype=float).reshape(-1, 2)
+    pts[:, 0] = np.mod(pts[:, 0], L)
+    pts[pts[:, 0] >= L, 0] = 0.0  # mod of a tiny negative x rounds to L
+    images = [im for ring in _as_rings(rings) for im in _images(ring, L, band)]
+    if not images:
+        return np.full(len(pts), -float(band))
+    a = np.vstack(images)
+    b = np.vstack([np.roll(im, -1, axis=0) for im in images])
+    sx = _SortedX(pts)
+    near = _near(sx, images, band)
+    dist = np.full(len(pts), float(band))
+    dist[near] = _nearest(pts[near], a, b, band)
+    return np.where(_inside(sx, images), dist, -dist)
+
+
+def viscosity(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float, h: float,
+              mu_out: float, mu_in: float) -> np.ndarray:
+    """Viscosity field of eq. (2.75), ``mu = mu_out + (mu_in - mu_out) theta(d)``.
+
+    Parameters
+    ----------
+    points, rings, L
+        As for :func:`signed_distance`.
+    h : float
+        Mesh size of eq. (2.74); the distance is computed in the band ``2h``.
+    mu_out, mu_in : float
+        Viscosity of the plasma (outside the cells) and of the cytoplasm (inside).
+
+    Returns
+    -------
+    np.ndarray
+        ``(P,)`` viscosities; exactly ``mu_out`` everywhere when there are no rings.
+    """
+    n = len(np.asarray(points).reshape(-1, 2))
+    if not _as_rings(rings):
+        return np.full(n, float(mu_out))
+    theta = heaviside(signed_distance(points, rings, L, 2.0 * h), h)
+    return mu_out + (mu_in - mu_out) * theta
+
+
+def indicator(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float,
+              h: float) -> np.ndarray:
+    """Smoothed cell indicator ``theta(d(x))`` of eq. (2.74) (eq. 2.75 with 0 out, 1 in).
+
+    Parameters
+    ----------
+    points, rings, L, h
+        As for :func:`viscosity`.
+
+    Returns
+    -------
+    np.ndarray
+        ``(P,)`` values in ``[0, 1]``: 1 deep inside a cell, 0 far outside, 1/2 on a membrane.
+    """
+    return viscosity(points, rings, L, h, 0.0, 1.0)
+
+
+def _demo_timing() -> None:
+    """Time :func:`viscosity` on 100 000 points and 8 rings of 152 nodes (one line)."""
+    import time
+
+    rng = np.random.default_rng(0)
+    L, H, h, R, N = 40.0, 20.0, 0.2, 2.8, 152
+    t = 2.0 * np.pi * np.arange(N) / N
+    circle = np.column_stack([R * np.cos(t), 0.6 * R * np.sin(t)])
+    centres = [(5.0 + 10.0 * (i % 4) - 3.0 * (i == 0), 5.0 + 10.0 * (i // 4)) for i in range(8)]
+    rings = [circle + np.array(c) for c in centres]
+    points = rng.random((100_000, 2)) * np.array([L, H])
+    viscosity(points, rings, L, h, 1.0, 5.0)
+    t0 = time.perf_counter()
+    mu = viscosity(points, rings, L, h, 1.0, 5.0)
+    dt = time.perf_counter() - t0
+    print(f"viscosity: {len(points)} points, {len(rings)} rings x {N} nodes: {dt * 1e3:.1f} ms "
+          f"({np.mean(mu > 1.0) * 100:.1f} % of points inside or near a cell)")
+
+
+if __name__ == "__main__":
+    _demo_timing()
