@@ -47,3 +47,29 @@ def cell_vertices(mesh):
     dm = mesh.geometry.dofmap
     arr = np.asarray(dm.array if hasattr(dm, "array") else dm)
     return arr.reshape(imap.size_local + imap.num_ghosts, -1)[: imap.size_local]
+
+
+def assemble_matrix_into(A, form) -> None:
+    """Add the compiled bilinear ``form`` into the PETSc matrix A (its sparsity fixed; the
+    caller zeroes it and calls A.assemble())."""
+    import dolfinx.fem.petsc
+
+    dolfinx.fem.petsc.assemble_matrix(A, form)
+
+
+def gmres(A, b, M, rtol: float, restart: int = 60, maxiter: int = 20):
+    """scipy's GMRES with preconditioner M to ``rtol`` (scipy < 1.12 calls it ``tol``);
+    returns (x, info, iterations)."""
+    import inspect
+
+    import scipy.sparse.linalg as spla
+
+    count = [0]
+
+    def callback(_):
+        count[0] += 1
+
+    key = "rtol" if "rtol" in inspect.signature(spla.gmres).parameters else "tol"
+    x, info = spla.gmres(A, b, M=M, restart=restart, maxiter=maxiter, atol=0.0,
+                         callback=callback, callback_type="pr_norm", **{key: rtol})
+    return x, info, count[0]

@@ -77,8 +77,14 @@ class ChannelConfig:
 class FluidConfig:
     density_g_cm3: float = _f(1.0, "fluid density rho [g/cm^3]", 0, 100, True)
     viscosity_g_cm_s: float = _f(0.012, "plasma viscosity mu_out [g/(cm s)]", 0, 100, True)
-    viscosity_ratio: float = _f(1.0, "lambda = mu_in/mu_out (only 1 is implemented so far)",
-                                1.0, 1.0)
+    viscosity_ratio: float = _f(1.0, "lambda = mu_in/mu_out, the cytoplasm's viscosity over "
+                                "the plasma's (§2.7; 1: no contrast, neither scheme runs)",
+                                0.1, 20.0)
+    viscosity_scheme: str = _f("constant_lhs", "lambda != 1: constant_lhs (scheme 2.77: one "
+                               "factorised operator, the contrast lagged by one step; works "
+                               "with ib.scheme implicit) or variable (mu(x) implicit, GMRES each "
+                               "step; explicit couplings only)",
+                               choices=("constant_lhs", "variable"))
 
 
 @dataclass(frozen=True)

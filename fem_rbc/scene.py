@@ -60,7 +60,8 @@ def check_models(cfg: CaseConfig) -> None:
     from fem_rbc.coupling import check_compatible
 
     if cfg.cells or cfg.particles:
-        check_compatible(cfg.ib.scheme, cfg.flow.model)
+        check_compatible(cfg.ib.scheme, cfg.flow.model, cfg.fluid.viscosity_ratio,
+                         cfg.fluid.viscosity_scheme)
     has_particles = cfg.particles or any(c.inclusion_fraction > 0 for c in cfg.cells)
     if has_particles and cfg.ib.scheme != "implicit":
         raise ConfigError(f"ib.scheme: {cfg.ib.scheme} cannot carry rigid particles; expected "

@@ -273,7 +273,8 @@ def test_every_range_is_enforced(prefix, name, meta, typ):
 
 @pytest.mark.parametrize("data, expect", [
     ({"fluid": {"viscosity": 1}}, "fluid.viscosity: unknown key; allowed keys here: "
-                                  "density_g_cm3, viscosity_g_cm_s, viscosity_ratio"),
+                                  "density_g_cm3, viscosity_g_cm_s, viscosity_ratio, "
+                                  "viscosity_scheme"),
     ({"Name": "x"}, "Name: unknown key; allowed keys here: name, channel"),
     ({True: 1, "verbose": 1}, "True: unknown key"),  # YAML 1.1 `on:` / `yes:` keys
     ({1: "a", "b": 2}, "1: unknown key"),

@@ -13,7 +13,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PURE = ["fem_rbc.config", "fem_rbc.units", "fem_rbc.grid", "fem_rbc.guards", "fem_rbc.timing",
         "fem_rbc.scene", "fem_rbc.info", "fem_rbc.membrane", "fem_rbc.membrane.model",
-        "fem_rbc.membrane.shapes", "fem_rbc.membrane.diagnostics", "fem_rbc.ib",
+        "fem_rbc.membrane.shapes", "fem_rbc.membrane.diagnostics", "fem_rbc.membrane.distance",
+        "fem_rbc.ib",
         "fem_rbc.ib.kernels", "fem_rbc.ib.lattice", "fem_rbc.ib.fe_transfer", "fem_rbc.bodies",
         "fem_rbc.bodies.membrane", "fem_rbc.bodies.rigid", "fem_rbc.bodies.interactions",
         "fem_rbc.bodies.repulsion", "fem_rbc.particles.geometry", "fem_rbc.coupling.dlm",

@@ -11,19 +11,28 @@ from __future__ import annotations
 from fem_rbc.config import ConfigError
 from fem_rbc.coupling.explicit import ExplicitEuler, FlowOnly, Midpoint
 from fem_rbc.coupling.implicit import GreensImplicit
-from fem_rbc.flow.model import MODEL_TRAITS
+from fem_rbc.flow.model import MODEL_TRAITS, case_traits
 
 COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, FlowOnly)}
 
 
-def check_compatible(scheme: str, model: str) -> None:
-    """Raise ConfigError if coupling `scheme` cannot run on flow model `model`."""
-    unmet = COUPLINGS[scheme].requires.unmet(MODEL_TRAITS[model])
-    if unmet:
-        ok = [m for m, t in MODEL_TRAITS.items() if not COUPLINGS[scheme].requires.unmet(t)]
+def check_compatible(scheme: str, model: str, viscosity_ratio: float = 1.0,
+                     viscosity_scheme: str = "constant_lhs") -> None:
+    """Raise ConfigError if coupling `scheme` cannot run on flow model `model` (with the
+    viscosity contrast's scheme, fem_rbc.flow.model.case_traits)."""
+    req = COUPLINGS[scheme].requires
+    unmet = req.unmet(case_traits(model, viscosity_ratio, viscosity_scheme))
+    if not unmet:
+        return
+    if viscosity_ratio != 1.0 and not req.unmet(MODEL_TRAITS[model]):
+        other = "constant_lhs" if viscosity_scheme == "variable" else "variable"
         raise ConfigError(f"ib.scheme: {scheme} needs a {' and '.join(unmet)} flow, which "
-                          f"flow.model: {model} is not; expected flow.model one of "
-                          f"{', '.join(ok)}, or ib.scheme euler")
+                          f"fluid.viscosity_scheme: {viscosity_scheme} is not; expected "
+                          f"fluid.viscosity_scheme {other}, or ib.scheme euler")
+    ok = [m for m, t in MODEL_TRAITS.items() if not req.unmet(t)]
+    raise ConfigError(f"ib.scheme: {scheme} needs a {' and '.join(unmet)} flow, which "
+                      f"flow.model: {model} is not; expected flow.model one of "
+                      f"{', '.join(ok)}, or ib.scheme euler")
 
 
 __all__ = ["COUPLINGS", "ExplicitEuler", "FlowOnly", "GreensImplicit", "Midpoint",

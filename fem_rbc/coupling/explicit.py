@@ -35,9 +35,11 @@ class ExplicitEuler:
         return BodyForcing(self.transfer, bodies, self.timer)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
+        self.flow.track(bodies)
         return self.flow.initial_state(self.forcing(bodies))
 
     def step(self, state: FlowState, bodies: BodySet) -> tuple[FlowState, BodySet]:
+        self.flow.track(bodies)  # mu(x) of the step's start (§2.7)
         forcing = MovingForcing(self.transfer, bodies, self.flow.dt, self.timer)
         new = self.flow.step(state, forcing)
         return new, forcing.moved
@@ -55,6 +57,7 @@ class Midpoint(ExplicitEuler):
 
     def step(self, state: FlowState, bodies: BodySet) -> tuple[FlowState, BodySet]:
         dt = self.flow.dt
+        self.flow.track(bodies)
         U = self.transfer.interpolate(bodies.markers, state.u)
         half = bodies.moved(U, dt / 2)
         u_half = self.flow.step(state, self.forcing(half)).u  # stationary: time plays no part

@@ -56,10 +56,12 @@ class GreensImplicit:
             self.greens = GreensTable(flow)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
+        self.flow.track(bodies)
         return self.flow.initial_state(BodyForcing(self.transfer, bodies, self.timer))
 
     def step(self, state: FlowState, bodies: BodySet) -> tuple[FlowState, BodySet]:
         dt = self.flow.dt
+        self.flow.track(bodies)  # mu(x) of the step's start (§2.7; constant_lhs)
         if self.flow.traits.stationary:
             moved = self.moved(bodies, self.greens.u_bg)
             return FlowState(state.t + dt, state.step + 1, state.u, state.p), moved

@@ -10,6 +10,8 @@ from fem_rbc.flow.lie_ns import LieNavierStokes
 from fem_rbc.flow.model import FlowModel
 from fem_rbc.flow.spaces import make_spaces
 from fem_rbc.flow.stokes import StokesModel, StokesParams, StokesSolver
+from fem_rbc.flow.viscosity import Contrast, contrast_model
+from fem_rbc.flow.viscosity_ns import LIE_SCHEMES
 from fem_rbc.timing import Timer
 
 
@@ -25,12 +27,18 @@ def _initial_velocity(cfg, ph, spaces, comm: MPI.Comm):
     return None
 
 
-def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> StokesModel:
-    """Scheme 2.40: alpha = 0 (flow.model: stokes) or 1 (unsteady_stokes)."""
+def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> FlowModel:
+    """Scheme 2.40: alpha = 0 (flow.model: stokes) or 1 (unsteady_stokes); with a viscosity
+    contrast (fluid.viscosity_ratio != 1) the model of fluid.viscosity_scheme (§2.7)."""
     spaces = make_spaces(grid, cfg.flow.element, comm)
-    solver = StokesSolver(spaces, StokesParams(rho=ph.rho, alpha=ph.alpha, dt=ph.dt,
-                                               solver=cfg.flow.solver, **_drive(ph)), comm)
-    return StokesModel(solver, timer, _initial_velocity(cfg, ph, spaces, comm))
+    params = StokesParams(rho=ph.rho, alpha=ph.alpha, dt=ph.dt, solver=cfg.flow.solver,
+                          **_drive(ph))
+    u0 = _initial_velocity(cfg, ph, spaces, comm)
+    if cfg.fluid.viscosity_ratio != 1.0:
+        contrast = Contrast(ph.mu, cfg.fluid.viscosity_ratio, grid.h, grid.length)
+        return contrast_model(cfg.fluid.viscosity_scheme, spaces, params, contrast, timer,
+                              comm, u0)
+    return StokesModel(StokesSolver(spaces, params, comm), timer, u0)
 
 
 def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavierStokes:
@@ -38,10 +46,13 @@ def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavie
     scheme of flow.advection (fem_rbc.flow.advection_registry)."""
     spaces = make_spaces(grid, cfg.flow.element, comm)
     params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, **_drive(ph))
-    return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl,
-                           _initial_velocity(cfg, ph, spaces, comm), comm,
-                           incremental=cfg.flow.splitting == "incremental",
-                           advection=cfg.flow.advection)
+    u0 = _initial_velocity(cfg, ph, spaces, comm)
+    kw = {"incremental": cfg.flow.splitting == "incremental", "advection": cfg.flow.advection}
+    if cfg.fluid.viscosity_ratio != 1.0:  # the contrast in the diffusion step (§2.7)
+        contrast = Contrast(ph.mu, cfg.fluid.viscosity_ratio, grid.h, grid.length)
+        return LIE_SCHEMES[cfg.fluid.viscosity_scheme](
+            spaces, params, contrast, timer, cfg.flow.advection_cfl, u0, comm, **kw)
+    return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl, u0, comm, **kw)
 
 
 FLOW_MODELS: dict[str, Callable[..., FlowModel]] = {

@@ -48,7 +48,8 @@ class Diffusion:
         fb[0::2], fb[1::2] = params.body_force
         self.fixed = Kt @ (m["M"] @ fb) - Kt @ (S @ red.g)  # body force and wall values
         self.KtBt = (Kt @ m["B"].T).tocsr()  # -int p div v: the pressure's load is -Bt p
-        self.helmholtz = ComponentCholesky((Kt @ S @ red.K_u).tocsr())
+        self.helmholtz_r = (Kt @ S @ red.K_u).tocsr()  # reduced (a variable mu adds to it)
+        self.helmholtz = ComponentCholesky(self.helmholtz_r)
 
     def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
         """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
@@ -159,6 +160,9 @@ class LieNavierStokes:
         """Advection sub-steps (progress line and summary)."""
         mean = self.q_total / self.steps if self.steps else 0.0
         return {"Q": self.advection.last_q, "Q_max": self.q_max, "Q_mean": mean}
+
+    def track(self, bodies) -> None:
+        """Constant viscosity: nothing follows the bodies."""
 
     def lattice_velocity(self, u: np.ndarray) -> np.ndarray:
         return self.projection.lattice_velocity(u)

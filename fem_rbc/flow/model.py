@@ -13,6 +13,7 @@ load (the spread IB force, eq. 2.21) back to a full load vector.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -34,6 +35,19 @@ MODEL_TRAITS: dict[str, FlowTraits] = {
     "unsteady_stokes": FlowTraits(stationary=False, linear=True),  # eqs. 2.7-2.8, scheme 2.40
     "navier_stokes": FlowTraits(stationary=False, linear=False),  # eqs. 2.1-2.2, Lie 2.29-2.31
 }
+
+
+def case_traits(model: str, viscosity_ratio: float = 1.0,
+                viscosity_scheme: str = "constant_lhs") -> FlowTraits:
+    """The traits of ``model`` with the viscosity contrast of §2.7 (fem_rbc.flow.viscosity):
+    ``variable`` changes the operator with the bodies; ``constant_lhs`` keeps one operator but
+    lags the contrast by a step, so even stationary Stokes then carries a fluid state."""
+    base = MODEL_TRAITS[model]
+    if viscosity_ratio == 1.0:
+        return base
+    if viscosity_scheme == "variable":
+        return dataclasses.replace(base, constant_viscosity=False)
+    return dataclasses.replace(base, stationary=False)
 
 
 @dataclass
@@ -70,6 +84,10 @@ class FlowModel(Protocol):
         """The velocity that moves the markers after a step that ended with u."""
 
     def status(self) -> dict: ...  # per-step figures for progress and summary
+
+    def track(self, bodies) -> None:
+        """Follow the bodies' interfaces (the viscosity contrast of §2.7; a no-op with constant
+        viscosity); a coupling calls it before each step."""
 
     def lattice_velocity(self, u: np.ndarray) -> np.ndarray: ...
 

@@ -211,7 +211,7 @@ class StokesSolver:
         ksp.setUp()
         return ksp
 
-    def _back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
+    def back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
                          ) -> np.ndarray:
         """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
         b = self.b.getArray()
@@ -223,28 +223,36 @@ class StokesSolver:
             raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
         return self.x.getArray()
 
-    def _share(self, *arrays: np.ndarray) -> None:
+    def share(self, *arrays: np.ndarray) -> None:
         """Broadcast rank 0's results to every rank."""
         if self.comm.size > 1:
             for a in arrays:
                 self.comm.Bcast(a, root=0)
 
+    def rhs(self, f_load: np.ndarray | None, u_prev: np.ndarray | None
+            ) -> tuple[np.ndarray, np.ndarray]:
+        """The reduced right-hand side (rank 0) of scheme 2.40: load, body force, wall values
+        and the mass term of u_prev."""
+        load = self.body_load if f_load is None else self.body_load + f_load
+        rhs_u = self.Kt @ load - self.const_u
+        if self.c_mass and u_prev is not None:
+            rhs_u += self.c_mass * (self.KtM @ u_prev)
+        return rhs_u, -self.const_p
+
+    def unreduce(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full (u, p) of a reduced solution (rank 0), mean(p) = 0 (L^2_0h)."""
+        u = self.red.K_u @ x[: self.n_ur] + self.red.g
+        p = self.red.K_p @ x[self.n_ur:]
+        return u, p - self.p_weight @ p
+
     def solve(self, f_load: np.ndarray | None = None,
               u_prev: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One solve of scheme 2.40; returns (u_full, p_full) with mean(p) = 0 (L^2_0h)."""
-        n_u, n_p = self.spaces.n_u, self.spaces.n_p
-        u = np.empty(n_u)
-        p = np.empty(n_p)
+        u = np.empty(self.spaces.n_u)
+        p = np.empty(self.spaces.n_p)
         if self.comm.rank == 0:
-            load = self.body_load if f_load is None else self.body_load + f_load
-            rhs_u = self.Kt @ load - self.const_u
-            if self.c_mass and u_prev is not None:
-                rhs_u += self.c_mass * (self.KtM @ u_prev)
-            x = self._back_substitute(rhs_u, -self.const_p)
-            u[:] = self.red.K_u @ x[: self.n_ur] + self.red.g
-            p[:] = self.red.K_p @ x[self.n_ur:]
-            p -= self.p_weight @ p
-        self._share(u, p)
+            u[:], p[:] = self.unreduce(self.back_substitute(*self.rhs(f_load, u_prev)))
+        self.share(u, p)
         return u, p
 
     def solve_load(self, f_load: np.ndarray | None, u_prev: np.ndarray | None = None
@@ -256,8 +264,8 @@ class StokesSolver:
             rhs_u = np.zeros(self.n_ur) if f_load is None else self.Kt @ f_load
             if self.c_mass and u_prev is not None:
                 rhs_u += self.c_mass * (self.KtM @ u_prev)
-            u[:] = self.red.K_u @ self._back_substitute(rhs_u, 0.0)[: self.n_ur]
-        self._share(u)
+            u[:] = self.red.K_u @ self.back_substitute(rhs_u, 0.0)[: self.n_ur]
+        self.share(u)
         return u
 
     def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
@@ -331,6 +339,9 @@ class StokesModel:
         with self.timer("solve"):
             u, p = self.solve(load, state.u)
         return FlowState(state.t + self.dt, state.step + 1, u, p)
+
+    def track(self, bodies) -> None:
+        """Constant viscosity: nothing follows the bodies."""
 
     def lattice_velocity(self, u: np.ndarray) -> np.ndarray:
         return self.solver.lattice_velocity(u)

@@ -1,0 +1,130 @@
+"""The viscosity contrast (§2.7) in the diffusion step (2.31) of the Lie splitting (§2.5.2).
+
+With mu(x), the diffusion step is 2.76: rho/dt (u^{n+1} - u*, v) + a_mu(u^{n+1}, v) = (f, v),
+u* = u^{n+2/6}, a_mu = mu_out (grad, grad) + 2 ((mu - mu_out) D, D) (fem_rbc.flow.viscosity).
+
+* ``constant_lhs`` (2.77): the Helmholtz operator at mu_L = max(mu_in, mu_out), factorised once
+  per velocity component, and the remainder (a_mu - mu_L (grad, grad)) applied to u* on the
+  right, as 2.77 applies D(u^{n+2/6}).  Amplification per step in (-1, 1) for any dt (the
+  argument of fem_rbc.flow.viscosity, with the mass term added on both sides).
+* ``variable``: a_mu implicit, GMRES on the reduced Helmholtz system preconditioned by the
+  factorised constant-mu_out operator.
+
+The projection (2.29) and the advection (2.30) do not see mu.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from mpi4py import MPI
+
+from fem_rbc import compat
+from fem_rbc.flow.lie_ns import LieNavierStokes
+from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
+from fem_rbc.flow.spaces import FlowSpaces
+from fem_rbc.flow.stokes import StokesParams
+from fem_rbc.flow.viscosity import Contrast, ExcessViscosity, Indicator, _nowhere
+from fem_rbc.timing import Timer
+
+
+class ConstantLHSLie(LieNavierStokes):
+    """The Lie splitting with scheme 2.77 in its diffusion step (factorised at mu_L)."""
+
+    def __init__(self, spaces: FlowSpaces, params: StokesParams, contrast: Contrast,
+                 timer: Timer, cfl: float, u0: np.ndarray | None = None,
+                 comm: MPI.Comm = MPI.COMM_WORLD, **kw):
+        self.contrast = contrast
+        mu = self._diffusion_mu(contrast)
+        super().__init__(spaces, dataclasses.replace(params, mu=mu), timer, cfl, u0, comm, **kw)
+        # the body force was computed for mu_out (the drive of fem_rbc.scene.physics): kept
+        self.excess = ExcessViscosity(spaces, comm)
+        self.visc_iterations = 0
+        self.set_indicator(_nowhere)
+
+    @staticmethod
+    def _diffusion_mu(contrast: Contrast) -> float:
+        return contrast.mu_lhs
+
+    def set_indicator(self, indicator: Indicator) -> None:
+        c = self.contrast
+        with self.timer("viscosity"):
+            self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
+
+    def track(self, bodies) -> None:
+        self.set_indicator(self.contrast.membranes(bodies))
+
+    def _remainder(self, u: np.ndarray) -> np.ndarray:
+        """(a_mu - mu_L (grad, grad)) u on the full dofs (rank 0)."""
+        c = self.contrast
+        with self.timer("viscosity"):
+            Ru = self.excess.apply(self.w, u) if self.w.any() else np.zeros_like(u)
+            if c.mu_lhs != c.mu_out and self.projection.comm.rank == 0:
+                Ru += (c.mu_out - c.mu_lhs) * (self.projection.mat["A"] @ u)
+        return Ru
+
+    def _diffuse(self, advected: np.ndarray, load: np.ndarray | None,
+                 p: np.ndarray | None) -> np.ndarray:
+        lag = -self._remainder(advected)
+        return self.diffusion.solve(advected, lag if load is None else load + lag, p)
+
+    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
+        projected, advected = self._project_advect(state)
+        load = None if forcing is None else forcing.load(projected)
+        with self.timer("diffusion"):
+            u = self._diffuse(advected, load, projected.p if self.incremental else None)
+        return FlowState(state.t + self.dt, state.step + 1, u, projected.p)
+
+
+class VariableLie(ConstantLHSLie):
+    """The Lie splitting with 2.76 implicit in its diffusion step: GMRES on the variable
+    Helmholtz operator, preconditioned by the factorised constant-mu_out one."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.traits = FlowTraits(stationary=False, linear=False, constant_viscosity=False)
+
+    @staticmethod
+    def _diffusion_mu(contrast: Contrast) -> float:
+        return contrast.mu_out
+
+    def set_indicator(self, indicator: Indicator) -> None:
+        super().set_indicator(indicator)
+        base = self.projection
+        with self.timer("viscosity"):
+            E = self.excess.matrix(self.w)
+            if base.comm.rank == 0:
+                self.E_r = (base.Kt @ E @ base.red.K_u).tocsr()
+                self.E_g = base.Kt @ (E @ base.red.g)
+
+    def _diffuse(self, advected: np.ndarray, load: np.ndarray | None,
+                 p: np.ndarray | None) -> np.ndarray:
+        d, base = self.diffusion, self.projection
+        u = np.empty(base.spaces.n_u)
+        if base.comm.rank == 0:
+            rhs = d.cKtM @ advected + d.fixed - self.E_g
+            if load is not None:
+                rhs += base.Kt @ load
+            if p is not None:
+                rhs -= d.KtBt @ p
+            S = d.helmholtz_r
+            n = S.shape[0]
+            A = spla.LinearOperator((n, n), matvec=lambda x: S @ x + self.E_r @ x)
+            M = spla.LinearOperator((n, n), matvec=d.helmholtz.solve)
+            x, info, self.visc_iterations = compat.gmres(A, rhs, M, 1e-10)
+            if info != 0:
+                raise RuntimeError("the variable-viscosity diffusion solve did not converge "
+                                   f"({self.visc_iterations} GMRES iterations)")
+            u[:] = base.red.K_u @ x + base.red.g
+        if base.comm.size > 1:
+            base.comm.Bcast(u, root=0)
+        return u
+
+    def response(self, load: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("the variable-viscosity operator has no fixed response")
+
+
+#: fluid.viscosity_scheme -> the Lie splitting's class
+LIE_SCHEMES = {"constant_lhs": ConstantLHSLie, "variable": VariableLie}
