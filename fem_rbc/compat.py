@@ -57,11 +57,13 @@ def assemble_matrix_into(A, form) -> None:
     dolfinx.fem.petsc.assemble_matrix(A, form)
 
 
-def gmres(A, b, M, rtol: float, restart: int = 60, maxiter: int = 20):
-    """scipy's GMRES with preconditioner M to ``rtol`` (scipy < 1.12 calls it ``tol``);
-    returns (x, info, iterations)."""
+def gmres(A, b, M, rtol: float, restart: int = 60, maxiter: int = 20, x0=None):
+    """scipy's GMRES with preconditioner M to ``rtol`` relative to |b| (scipy < 1.12 calls it
+    ``tol``); from a first guess x0 it solves for the correction, to the same absolute
+    residual, so that a good guess saves iterations; returns (x, info, iterations)."""
     import inspect
 
+    import numpy as np
     import scipy.sparse.linalg as spla
 
     count = [0]
@@ -70,6 +72,12 @@ def gmres(A, b, M, rtol: float, restart: int = 60, maxiter: int = 20):
         count[0] += 1
 
     key = "rtol" if "rtol" in inspect.signature(spla.gmres).parameters else "tol"
-    x, info = spla.gmres(A, b, M=M, restart=restart, maxiter=maxiter, atol=0.0,
-                         callback=callback, callback_type="pr_norm", **{key: rtol})
-    return x, info, count[0]
+    base, r, tol = 0.0, b, rtol
+    if x0 is not None:
+        base, r = x0, b - A @ x0
+        tol = rtol * np.linalg.norm(b) / max(np.linalg.norm(r), 1e-300)
+        if tol >= 1.0:
+            return x0, 0, 0
+    x, info = spla.gmres(A, r, M=M, restart=restart, maxiter=maxiter, atol=0.0,
+                         callback=callback, callback_type="pr_norm", **{key: tol})
+    return base + x, info, count[0]

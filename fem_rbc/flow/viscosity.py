@@ -155,7 +155,8 @@ class ConstantLHSStokes:
         return self.solver.timings
 
     def status(self) -> dict:
-        return {"visc_iterations": self.iterations} if self.iterations else {}
+        """Nothing per step (``iterations``: the last solve's fixed-point or GMRES count)."""
+        return {}
 
     def set_indicator(self, indicator: Indicator) -> None:
         """theta(x) from now on (2.74): the nodal excess w = mu - mu_out of the lag."""
@@ -248,6 +249,7 @@ class VariableStokes(ConstantLHSStokes):
 
     def __init__(self, solver: StokesSolver, excess: ExcessViscosity, contrast: Contrast,
                  timer: Timer, u0: np.ndarray | None = None, tol: float = 1e-10):
+        self._x: np.ndarray | None = None
         super().__init__(solver, excess, contrast, timer, u0, tol)
         self.traits = FlowTraits(stationary=solver.params.alpha == 0, linear=True,
                                  constant_viscosity=False)
@@ -282,7 +284,9 @@ class VariableStokes(ConstantLHSStokes):
             b = np.r_[rhs_u - self.E_g, rhs_p * np.ones(s.n_pr)]
             prec = spla.LinearOperator((len(b), len(b)), matvec=lambda r: s.back_substitute(
                 r[: s.n_ur], r[s.n_ur:]).copy())
-            x, info, self.iterations = compat.gmres(self._operator(), b, prec, self.tol)
+            x, info, self.iterations = compat.gmres(self._operator(), b, prec, self.tol,
+                                                    x0=self._x)
+            self._x = x  # the next step's first guess (mu and u change little per step)
             if info != 0:
                 raise RuntimeError(f"the variable-viscosity solve did not converge "
                                    f"({self.iterations} GMRES iterations)")

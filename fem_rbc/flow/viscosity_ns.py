@@ -83,6 +83,7 @@ class VariableLie(ConstantLHSLie):
     Helmholtz operator, preconditioned by the factorised constant-mu_out one."""
 
     def __init__(self, *args, **kw):
+        self._x: np.ndarray | None = None
         super().__init__(*args, **kw)
         self.traits = FlowTraits(stationary=False, linear=False, constant_viscosity=False)
 
@@ -113,7 +114,8 @@ class VariableLie(ConstantLHSLie):
             n = S.shape[0]
             A = spla.LinearOperator((n, n), matvec=lambda x: S @ x + self.E_r @ x)
             M = spla.LinearOperator((n, n), matvec=d.helmholtz.solve)
-            x, info, self.visc_iterations = compat.gmres(A, rhs, M, 1e-10)
+            x, info, self.visc_iterations = compat.gmres(A, rhs, M, 1e-10, x0=self._x)
+            self._x = x  # the next step's first guess
             if info != 0:
                 raise RuntimeError("the variable-viscosity diffusion solve did not converge "
                                    f"({self.visc_iterations} GMRES iterations)")

@@ -1,0 +1,183 @@
+"""§5.1 (Figs 5.2-5.3): steady tank-treading angle against the viscosity ratio lambda for
+s* = 0.481 ... 0.9, with the 2D Keller-Skalak curves, the final shapes, and the lambda where
+each cell stops tank-treading.
+
+    python postprocess/viscosity_contrast_study.py --out results/viscosity_contrast [--jobs 2]
+           [--s-star 0.6 0.8] [--lam 1 4] [--plot-only]
+
+The default sweep is s* = 0.481, 0.7, 0.9 and lambda = 1, 2, 3, 5, 7, 10 (18 runs, about half an
+hour on 2 cores); --s-star and --lam give others (the dissertation's 0.6 and 0.8, lambda 4).
+
+Each point runs cases/viscosity_contrast_shear.yaml (30 x 30 um, 500/s, constant_lhs under the
+large-step coupling) with s* and lambda overridden, until the angle is steady or 15 units of
+strain.  A run is classified from its angle history (cells.csv):
+  tank-treading: the run stopped steady;
+  tumbling: the inclination passed through +-90 deg (the long axis turned over);
+  unsteady: neither within 15 strain (e.g. swinging near the transition, or slow).
+The transition lambda_c of each s* is bracketed by its last tank-treading and first tumbling
+lambda; Keller-Skalak's lambda* = 2p/(p - 1) (REFERENCE.md, the ellipse of equal s*) is drawn
+beside it.  Re-plotted from the folders without re-running (--plot-only).
+
+Writes into --docs: viscosity_contrast_angles.csv, viscosity_contrast_angles.png (Fig. 5.3),
+viscosity_contrast_shapes.png (Fig. 5.2: final outlines over s* x lambda).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from study_runs import Run, launch_all  # noqa: E402
+
+from fem_rbc.analysis import theory  # noqa: E402
+from fem_rbc.analysis.plots import read_table  # noqa: E402
+from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "cases" / "viscosity_contrast_shear.yaml"
+S_STARS = (0.481, 0.7, 0.9)
+LAMBDAS = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+END_MS = 30.0  # 15 units of strain at 500/s
+
+
+def runs(s_stars, lams) -> list[Run]:
+    out = []
+    for s in s_stars:
+        for lam in lams:
+            sets = [f"cells=[{{s_star: {s}, center_um: [15.0, 15.0], angle_deg: 30.0}}]",
+                    f"fluid.viscosity_ratio={lam}", f"time.end_time_ms={END_MS}"]
+            out.append(Run(f"s{s:.3f}_lam{lam:g}", CASE, {"s_star": s, "lam": lam}, sets))
+    return out
+
+
+def classify(summary: dict, theta: np.ndarray) -> str:
+    """tank-treading / tumbling / unsteady from the status and the angle history."""
+    if summary.get("status") == "steady":
+        return "tank-treading"
+    if len(theta) > 1 and np.max(np.abs(np.diff(theta))) > 90.0:  # wrapped through +-90
+        return "tumbling"
+    return "unsteady" if summary.get("status") == "finished" else str(summary.get("status"))
+
+
+def row(run: Run, out: Path) -> dict | None:
+    f = run.folder(out) / "summary.json"
+    if not f.exists():
+        return None
+    s = json.loads(f.read_text())
+    c = read_table(run.folder(out) / "cells.csv")
+    s_star, lam = run.params["s_star"], run.params["lam"]
+    p = theory.ellipse_for_reduced_area(s_star)
+    return {"s_star": s_star, "lambda": lam, "motion": classify(s, c["theta_deg"]),
+            "steady_angle_deg": s.get("steady_angle_deg"), "strain": s.get("strain"),
+            "ks_angle_deg": theory.keller_skalak_angle_for_reduced_area(s_star, lam),
+            "ks_lambda_star": theory.tumbling_threshold(p),
+            "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s")}
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def transition(rows: list[dict], s_star: float) -> tuple[float | None, float | None]:
+    """(last tank-treading lambda, first tumbling lambda above it) of one s*."""
+    r = sorted((x for x in rows if x["s_star"] == s_star), key=lambda x: x["lambda"])
+    tt = [x["lambda"] for x in r if x["motion"] == "tank-treading"]
+    last = max(tt) if tt else None
+    tu = [x["lambda"] for x in r if x["motion"] == "tumbling" and (last is None or
+                                                                   x["lambda"] > last)]
+    return last, (min(tu) if tu else None)
+
+
+def plot_angles(rows: list[dict], path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6, 4.3))
+    lam_fine = np.linspace(1.0, 10.0, 181)
+    for s in sorted({x["s_star"] for x in rows}):
+        r = sorted((x for x in rows if x["s_star"] == s and x["steady_angle_deg"] is not None),
+                   key=lambda x: x["lambda"])
+        line, = ax.plot([x["lambda"] for x in r], [x["steady_angle_deg"] for x in r], "o-",
+                        label=f"s* = {s}")
+        ks = [theory.keller_skalak_angle_for_reduced_area(s, lam) for lam in lam_fine]
+        ax.plot(lam_fine, [np.nan if a is None else a for a in ks], "--", lw=1,
+                color=line.get_color())
+        for x in rows:
+            if x["s_star"] == s and x["motion"] == "tumbling":
+                ax.plot(x["lambda"], 0.0, "x", color=line.get_color())
+    ax.set_xlabel("viscosity ratio lambda = mu_in / mu_out")
+    ax.set_ylabel("steady inclination angle [deg]")
+    ax.set_title("Tank-treading angle vs lambda (§5.1; dashed: 2D Keller-Skalak;\n"
+                 "x: tumbling)", fontsize=9)
+    ax.set_ylim(bottom=-2)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_shapes(todo: list[Run], out: Path, path: Path) -> None:
+    s_stars = sorted({r.params["s_star"] for r in todo})
+    lams = sorted({r.params["lam"] for r in todo})
+    fig, axes = plt.subplots(len(s_stars), len(lams), figsize=(1.3 * len(lams),
+                                                              1.3 * len(s_stars)), squeeze=False)
+    for r in todo:
+        ax = axes[s_stars.index(r.params["s_star"])][lams.index(r.params["lam"])]
+        ax.set_axis_off()
+        folder = r.folder(out)
+        if (folder / "membranes.xdmf").exists():
+            _, X = read_membrane_frames(folder)
+            x = X[-1, 0]
+            x = x - x.mean(axis=0)
+            ax.fill(x[:, 0], x[:, 1], color="tab:red", alpha=0.6)
+        ax.set_xlim(-5, 5)
+        ax.set_ylim(-5, 5)
+        ax.set_aspect("equal")
+    for i, s in enumerate(s_stars):
+        axes[i][0].text(-9, 0, f"s* {s}", fontsize=7, va="center")
+    for j, lam in enumerate(lams):
+        axes[0][j].set_title(f"lambda {lam:g}", fontsize=7)
+    fig.suptitle("Final shapes (§5.1, Fig. 5.2)", fontsize=9)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "viscosity_contrast")
+    ap.add_argument("--docs", type=Path, default=ROOT / "docs")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--s-star", type=float, nargs="+", default=list(S_STARS))
+    ap.add_argument("--lam", type=float, nargs="+", default=list(LAMBDAS))
+    ap.add_argument("--force", action="store_true", help="re-run finished runs")
+    ap.add_argument("--plot-only", action="store_true", help="only re-plot from the folders")
+    args = ap.parse_args(argv)
+    todo = runs(args.s_star, args.lam)
+    if not args.plot_only:
+        launch_all(todo, args.out, args.jobs, args.force)
+    rows = [r for r in (row(x, args.out) for x in todo) if r is not None]
+    if not rows:
+        raise SystemExit(f"{args.out}: no finished runs to plot")
+    write_csv(rows, args.docs / "viscosity_contrast_angles.csv")
+    plot_angles(rows, args.docs / "viscosity_contrast_angles.png")
+    plot_shapes(todo, args.out, args.docs / "viscosity_contrast_shapes.png")
+    for s in sorted({x["s_star"] for x in rows}):
+        last, first = transition(rows, s)
+        print(f"s* {s}: tank-treading up to lambda {last}, tumbling from {first}; KS lambda* "
+              f"{theory.tumbling_threshold(theory.ellipse_for_reduced_area(s)):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
