@@ -46,3 +46,21 @@ def test_large_steps_hold_until_the_contrast_edge(comm_tmp, lam):
     assert 0 < failed <= 10 and res.summary["steps"] == failed - 1
     ck = load_checkpoint(comm_tmp / "edge" / "checkpoint.npz")
     assert np.isfinite(ck["X"]).all() and np.isfinite(ck["u"]).all()
+
+
+def test_resume_of_a_contrast_run_is_exact(comm_tmp):
+    """constant_lhs carries the lagged velocity even in stationary Stokes: it is in the
+    checkpoint, so 40 steps run as 20 + a resumed 20 end where 40 in one go do (1e-12)."""
+    def cfg(steps: int):
+        return cfgmod.from_dict(dict(SHEAR, fluid={"viscosity_ratio": 5.0},
+                                     time={"dt_ms": 0.02, "end_time_ms": 0.02 * steps,
+                                           "output_every": 10, "checkpoint_every": 20}))
+
+    whole = run_case(cfg(40), comm_tmp / "whole", "overwrite", stream=io.StringIO())
+    run_case(cfg(20), comm_tmp / "split", "overwrite", stream=io.StringIO())
+    split = run_case(cfg(40), comm_tmp / "split", "resume", stream=io.StringIO())
+    assert whole.status == split.status == "finished"
+    a = load_checkpoint(comm_tmp / "whole" / "checkpoint.npz")
+    b = load_checkpoint(comm_tmp / "split" / "checkpoint.npz")
+    assert int(a["step"]) == int(b["step"]) == 40
+    assert np.abs(a["X"] - b["X"]).max() < 1e-12 and np.abs(a["u"] - b["u"]).max() < 1e-12

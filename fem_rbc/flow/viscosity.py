@@ -164,6 +164,8 @@ class ConstantLHSStokes:
         self.indicator = indicator
         with self.timer("viscosity"):
             self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
+            # collective: the assembly of the excess runs on every rank or on none
+            self.w_any = self.solver.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
         self._lag = None
 
     def track(self, bodies) -> None:
@@ -176,7 +178,7 @@ class ConstantLHSStokes:
         if self._lag is None or self._lag[0] is not u:
             c = self.contrast
             with self.timer("viscosity"):
-                Ru = self.excess.apply(self.w, u) if self.w.any() else np.zeros_like(u)
+                Ru = self.excess.apply(self.w, u) if self.w_any else np.zeros_like(u)
                 if c.mu_lhs != c.mu_out and self.solver.comm.rank == 0:
                     Ru += (c.mu_out - c.mu_lhs) * (self.solver.mat["A"] @ u)
             self._lag = (u, -Ru)

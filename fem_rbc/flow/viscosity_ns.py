@@ -52,6 +52,7 @@ class ConstantLHSLie(LieNavierStokes):
         c = self.contrast
         with self.timer("viscosity"):
             self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
+            self.w_any = self.projection.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
 
     def track(self, bodies) -> None:
         self.set_indicator(self.contrast.membranes(bodies))
@@ -60,7 +61,7 @@ class ConstantLHSLie(LieNavierStokes):
         """(a_mu - mu_L (grad, grad)) u on the full dofs (rank 0)."""
         c = self.contrast
         with self.timer("viscosity"):
-            Ru = self.excess.apply(self.w, u) if self.w.any() else np.zeros_like(u)
+            Ru = self.excess.apply(self.w, u) if self.w_any else np.zeros_like(u)
             if c.mu_lhs != c.mu_out and self.projection.comm.rank == 0:
                 Ru += (c.mu_out - c.mu_lhs) * (self.projection.mat["A"] @ u)
         return Ru

@@ -1,0 +1,121 @@
+"""§5.2 (Fig. 5.4): the effective viscosity ratio of a compound cell.  The steady angle of a
+compound cell (s* 0.9, a free rigid circle of Phi = 0.05 ... 0.4 inside, lambda = 1) is matched
+to the angle-against-lambda curve of the same cell without inclusion: lambda_eff(Phi) is the
+lambda at which the plain cell tilts as much, drawn against the dissertation's fits (eq. 5.4
+cubic, eq. 5.5 power law).
+
+    python postprocess/compound_viscosity_study.py --out results/viscosity_contrast [--jobs 2]
+           [--plot-only]
+
+Both families run cases/viscosity_contrast_shear.yaml (30 x 30 um, 500/s) in the folder of the
+lambda study (postprocess/viscosity_contrast_study.py: runs it made are reused): the plain cell
+at lambda = 1, 1.25, 1.5, 2, 3 and the compound cells at lambda = 1.  lambda_eff is the linear
+interpolation of lambda against the angle (monotone in lambda; a compound angle above the
+lambda = 1 angle or below the last gives no value).  Writes compound_viscosity.csv and .png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from study_runs import Run, launch_all  # noqa: E402
+from viscosity_contrast_study import CASE, END_MS  # noqa: E402
+from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
+
+from fem_rbc.analysis import theory  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+S_STAR = 0.9
+LAMBDAS = (1.0, 1.25, 1.5, 2.0, 3.0)
+PHIS = (0.05, 0.1, 0.2, 0.3, 0.4)
+
+
+def compound_runs() -> list[Run]:
+    out = []
+    for phi in PHIS:
+        cell = (f"cells=[{{s_star: {S_STAR}, center_um: [15.0, 15.0], angle_deg: 30.0, "
+                f"inclusion_fraction: {phi}}}]")
+        out.append(Run(f"s{S_STAR:.3f}_phi{phi:.2f}", CASE, {"phi": phi},
+                       [cell, "fluid.viscosity_ratio=1.0", f"time.end_time_ms={END_MS}"]))
+    return out
+
+
+def angle(run: Run, out: Path) -> float | None:
+    f = run.folder(out) / "summary.json"
+    if not f.exists():
+        return None
+    s = json.loads(f.read_text())
+    return s.get("steady_angle_deg") if s.get("status") == "steady" else None
+
+
+def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | None:
+    """lambda of the plain cell's curve at this angle (angles fall with lambda)."""
+    if not (angles[-1] <= theta <= angles[0]):
+        return None
+    return float(np.interp(theta, angles[::-1], lams[::-1]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "viscosity_contrast")
+    ap.add_argument("--docs", type=Path, default=ROOT / "docs")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--plot-only", action="store_true")
+    args = ap.parse_args(argv)
+    plain, comp = lambda_runs([S_STAR], LAMBDAS), compound_runs()
+    if not args.plot_only:
+        launch_all(plain + comp, args.out, args.jobs, False)
+    curve = [(r.params["lam"], angle(r, args.out)) for r in plain]
+    curve = [(lam, a) for lam, a in curve if a is not None]
+    if len(curve) < 2:
+        raise SystemExit(f"{args.out}: the lambda curve of s* {S_STAR} has < 2 steady runs")
+    lams, angs = np.array(curve).T
+    rows = []
+    for r in comp:
+        a = angle(r, args.out)
+        phi = r.params["phi"]
+        rows.append({"phi": phi, "steady_angle_deg": a,
+                     "lambda_eff": None if a is None else lambda_eff(a, lams, angs),
+                     "eq_5_4": float(theory.effective_viscosity_cubic(phi)),
+                     "eq_5_5": float(theory.effective_viscosity_ratio(phi))})
+    with (args.docs / "compound_viscosity.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    a1.plot(lams, angs, "o-", label="plain cell, lambda")
+    a1.set_xlabel("lambda")
+    a1.set_ylabel("steady angle [deg]")
+    a1.set_title(f"s* {S_STAR}: the matching curve", fontsize=9)
+    good = [x for x in rows if x["lambda_eff"] is not None]
+    phi_f = np.linspace(0.0, 0.45, 91)
+    a2.plot(phi_f, theory.effective_viscosity_cubic(phi_f), "--", label="eq. 5.4")
+    a2.plot(phi_f, theory.effective_viscosity_ratio(phi_f), ":", label="eq. 5.5")
+    a2.plot([x["phi"] for x in good], [x["lambda_eff"] for x in good], "o", label="fem_rbc")
+    a2.set_xlabel("filling fraction Phi")
+    a2.set_ylabel("effective lambda")
+    a2.legend(fontsize=8)
+    fig.suptitle("§5.2: effective viscosity ratio of a compound cell (30x30 um, 500/s)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(args.docs / "compound_viscosity.png", dpi=130)
+    plt.close(fig)
+    for x in rows:
+        print(x)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
