@@ -60,12 +60,27 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
                              "binding": cfg.ib.scheme != "implicit",
                              "steps_per_unit_strain": (1 / ph.shear_rate / ph.dt)
                              if ph.shear_rate else None}
+    if cfg.fluid.viscosity_ratio != 1.0:
+        info["viscosity"] = viscosity_info(cfg)
     parts = scene.build_particles(cfg, scene.build_cells(cfg))  # wall / overlap checks
     if parts is not None:
         info["particles"] = {"count": parts.n_particles, "fixed": int(parts.fixed.sum()),
                              "collocation_points": len(parts.markers),
                              "collocation": cfg.rigid.collocation}
     return info
+
+
+def viscosity_info(cfg: cfgmod.CaseConfig) -> dict:
+    """The viscosity contrast (§2.7): lambda, the scheme and what it costs per step."""
+    lam, scheme = cfg.fluid.viscosity_ratio, cfg.fluid.viscosity_scheme
+    if scheme == "constant_lhs":
+        text = (f"lambda {lam:g} by constant_lhs (scheme 2.77: operator at mu_L = "
+                f"{max(lam, 1.0):g} mu_out factorised once, the rest lagged a step, contraction "
+                f"<= {1 - min(lam, 1 / lam):.3g} per step)")
+    else:
+        text = (f"lambda {lam:g} by variable (2.76 implicit: GMRES each step, preconditioned "
+                "by the constant-mu operator; explicit couplings only)")
+    return {"ratio": lam, "scheme": scheme, "text": text}
 
 
 def format_table(info: dict) -> str:
@@ -77,6 +92,8 @@ def format_table(info: dict) -> str:
         rows.append(("particles", f"{p['count']} rigid ({p['fixed']} fixed), "
                                   f"{p['collocation_points']} {p['collocation']} collocation "
                                   "points (DLM, §2.3)"))
+    if "viscosity" in info:
+        rows.append(("viscosity", info["viscosity"]["text"]))
     if "stability" in info:
         rows.append(("stability", stability_line(info["stability"])))
     if "advice" in info:

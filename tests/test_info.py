@@ -61,3 +61,15 @@ def test_particles_row_counts_the_collocation_points(capsys):
     row = next(line for line in out.splitlines() if line.startswith("particles"))
     assert "1 rigid (0 fixed), 28 boundary collocation points" in row
     assert next(line for line in out.splitlines() if line.startswith("Phi")).split()[-1] == "0.2"
+
+
+def test_viscosity_row_names_the_scheme_and_its_contraction(capsys):
+    """lambda = 4 by constant_lhs: the operator at mu_in = 4 mu_out, lag contraction 1 - 1/4;
+    lambda = 1 has no row (neither scheme runs)."""
+    out = _info(capsys, "--set", "fluid.viscosity_ratio=4")
+    lines = out.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith("viscosity"))
+    row = " ".join(x.strip() for x in lines[i:i + 3])
+    assert "lambda 4 by constant_lhs" in row and "mu_L = 4 mu_out" in row and "<= 0.75" in row
+    assert next(line for line in lines if line.startswith("lambda")).split()[-1] == "4"
+    assert not any(line.startswith("viscosity") for line in _info(capsys).splitlines())
