@@ -1,4 +1,4 @@
-"""Command line: fem-rbc run | info | plot | shapes  (also `python -m fem_rbc`).
+"""Command line: fem-rbc run | info | plot | sweep | shapes  (also `python -m fem_rbc`).
 
 Exit codes: 0 success, 2 bad input (one-line message, nothing written), 3 numerical instability
 (message with step, time and likely cause; the last good checkpoint is kept).
@@ -43,6 +43,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="everything info resolves, as JSON (for scripts) instead of the table")
     p = sub.add_parser("plot", help="plots and a render from a results folder", parents=[common])
     p.add_argument("dir")
+    w = sub.add_parser("sweep", help="run a base case over lists of --set values",
+                       parents=[common])
+    w.add_argument("sweep", help="sweep file (base case, grid and/or cases, out)")
+    w.add_argument("--jobs", type=int, default=1, help="cases at once on this machine")
+    w.add_argument("--dry-run", action="store_true", help="print the runs, run nothing")
     s = sub.add_parser("shapes", help="draw the reference shapes for s* = 0.481 ... 1.0",
                        parents=[common])
     s.add_argument("--out", default="reference_shapes.png")
@@ -72,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
             for path in plot_run(Path(args.dir)):
                 print(path)
             return 0
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "shapes":
             from fem_rbc.analysis.shape_plots import plot_reference_shapes
 
@@ -82,6 +89,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fem-rbc: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return 1
+
+
+def _sweep(args) -> int:
+    from fem_rbc.sweep import dry_run, load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    if args.dry_run:
+        dry_run(sweep)
+        return 0
+    rows = run_sweep(sweep, args.jobs)
+    if rows is not None:
+        bad = [r for r in rows if r["status"] in ("unstable", "crashed")]
+        print(f"fem-rbc: {len(rows)} cases, {len(bad)} unstable or crashed; table in "
+              f"{sweep.out / 'sweep.csv'}")
+    return 0
 
 
 def _run(cfg, args) -> int:

@@ -1,0 +1,248 @@
+"""Parameter sweeps: ``fem-rbc sweep SWEEP.yaml [--jobs N] [--dry-run]``.
+
+A sweep file names a base case and the ``--set`` values to run it with:
+
+    base: ../cases/demo_shear.yaml     # the base case, relative to the sweep file
+    out: results/demo_sweep            # optional (default: results/<sweep file stem>)
+    set: ["time.end_time_ms=5.0"]      # optional: --set values every case starts from
+    grid:                              # every combination of these values
+      fluid.viscosity_ratio: [1, 2, 5]
+      time.dt_ms: [5.0e-3, 1.0e-2]
+    cases:                             # and/or named cases, each its own --set list
+      - {name: stiff, set: ["cells=[{s_star: 0.7, center_um: [14, 7], k_b_multiple: 10}]"]}
+    columns: [steady_angle_deg]        # summary.json keys for the table (optional)
+
+Every case gets its own results folder ``out/NAME``; ``out/sweep.csv`` has one row per case
+(its parameters, status, message, steps, strain, wall time and the columns).  A sweep is
+resumable: finished cases are skipped, interrupted ones resumed from their checkpoint, unstable
+ones listed with their message (and not re-run).  One progress line per finished case.
+
+On one machine ``--jobs N`` runs N cases at once, each as its own ``fem-rbc run`` process (its
+log in ``out/logs``).  Under MPI (``mpirun -n K fem-rbc sweep ...``) the ranks share the cases
+through mpi4py.futures' MPICommExecutor (rank 0 hands out cases as ranks fall idle: cases of
+very different length balance themselves), each run on its rank alone (COMM_SELF).
+Every case's configuration is checked before anything runs: a bad value is a one-line error
+naming the case and the key (exit 2, nothing written).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import os
+import re
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+from fem_rbc import config as cfgmod
+from fem_rbc.config import ConfigError
+
+KEYS = ("base", "out", "set", "grid", "cases", "columns")
+ROW = ("name", "status", "message", "steps", "strain", "wall_time_s", "time_per_step_s")
+
+
+@dataclass(frozen=True)
+class SweepCase:
+    name: str
+    sets: tuple[str, ...]
+    params: dict
+
+
+@dataclass(frozen=True)
+class Sweep:
+    base: Path
+    out: Path
+    cases: tuple[SweepCase, ...]
+    columns: tuple[str, ...] = ()
+
+
+def _slug(params: dict) -> str:
+    text = "_".join(f"{k.split('.')[-1]}{v}" for k, v in params.items())
+    return re.sub(r"[^A-Za-z0-9._+-]+", "-", text).strip("-")[:120] or "case"
+
+
+def _grid_cases(grid: dict) -> list[SweepCase]:
+    if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
+        raise ConfigError("grid: expected a mapping of section.key to a non-empty list of values")
+    keys = list(grid)
+    out = []
+    for combo in itertools.product(*(grid[k] for k in keys)):
+        params = dict(zip(keys, combo))
+        out.append(SweepCase(_slug(params), tuple(f"{k}={v}" for k, v in params.items()),
+                             params))
+    return out
+
+
+def _named_cases(cases: list) -> list[SweepCase]:
+    out = []
+    for k, c in enumerate(cases):
+        if not isinstance(c, dict) or set(c) - {"name", "set"} or "name" not in c:
+            raise ConfigError(f"cases[{k}]: expected {{name: NAME, set: [SECTION.KEY=VALUE, "
+                              "...]}")
+        sets = c.get("set", [])
+        if not isinstance(sets, list) or not all(isinstance(x, str) for x in sets):
+            raise ConfigError(f"cases[{k}].set: expected a list of SECTION.KEY=VALUE strings")
+        out.append(SweepCase(str(c["name"]), tuple(sets), {"case": str(c["name"])}))
+    return out
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """The sweep file, every case's configuration checked (ConfigError: one line)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such sweep file")
+    data = cfgmod._yaml(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path.name}: expected a mapping with keys {', '.join(KEYS)}")
+    unknown = [k for k in data if k not in KEYS]
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: unknown key; allowed keys here: {', '.join(KEYS)}")
+    if "base" not in data:
+        raise ConfigError("base: missing; expected the path of the base case file")
+    base = (path.parent / str(data["base"])).resolve()
+    common = data.get("set") or []
+    if not isinstance(common, list) or not all(isinstance(x, str) for x in common):
+        raise ConfigError("set: expected a list of SECTION.KEY=VALUE strings")
+    cases = _grid_cases(data["grid"]) if "grid" in data else []
+    cases += _named_cases(data.get("cases") or [])
+    cases = [SweepCase(c.name, (*common, *c.sets), c.params) for c in cases]
+    if not cases:
+        raise ConfigError("grid, cases: the sweep has no case; give a grid or a cases list")
+    names = [c.name for c in cases]
+    dup = next((n for n in names if names.count(n) > 1), None)
+    if dup:
+        raise ConfigError(f"cases: two cases are named {dup!r}; names must differ")
+    for c in cases:
+        try:
+            cfgmod.load(base, list(c.sets))
+        except ConfigError as exc:
+            raise ConfigError(f"case {c.name}: {exc}") from None
+    out = Path(data.get("out") or Path("results") / path.stem)
+    return Sweep(base, out, tuple(cases), tuple(data.get("columns") or ()))
+
+
+def _summary(folder: Path) -> dict | None:
+    try:
+        return json.loads((folder / "summary.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def plan(case: SweepCase, sweep: Sweep) -> str | None:
+    """--overwrite, --resume, or None (finished or unstable: nothing to do)."""
+    folder = sweep.out / case.name
+    s = _summary(folder)
+    if s is not None and s.get("status") in ("finished", "steady", "unstable"):
+        return None
+    if (folder / "checkpoint.npz").exists():
+        return "--resume"
+    return "--overwrite"
+
+
+def command(case: SweepCase, sweep: Sweep, mode: str) -> list[str]:
+    cmd = [sys.executable, "-m", "fem_rbc", "run", str(sweep.base), "--out",
+           str(sweep.out / case.name), mode]
+    return cmd + [a for s in case.sets for a in ("--set", s)]
+
+
+def run_subprocess(case: SweepCase, sweep: Sweep) -> dict:
+    """One case as its own ``fem-rbc run`` process (single-threaded BLAS), log in out/logs."""
+    mode = plan(case, sweep)
+    if mode is not None:
+        logs = sweep.out / "logs"
+        logs.mkdir(parents=True, exist_ok=True)
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        with (logs / f"{case.name}.log").open("a") as log:
+            subprocess.run(command(case, sweep, mode), stdout=log, stderr=subprocess.STDOUT,
+                           env=env)
+    return _summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
+
+
+def run_in_process(case: SweepCase, sweep: Sweep) -> dict:
+    """One case on this MPI rank alone (an MPICommExecutor worker)."""
+    from mpi4py import MPI
+
+    from fem_rbc.run import run_case
+
+    mode = plan(case, sweep)
+    if mode is not None:
+        cfg = cfgmod.load(sweep.base, list(case.sets))
+        log = io.StringIO()
+        try:
+            run_case(cfg, sweep.out / case.name, mode[2:], comm=MPI.COMM_SELF, stream=log)
+        except Exception as exc:  # a crashed case is listed, the sweep goes on
+            return {"status": "crashed", "message": f"{type(exc).__name__}: {exc}"}
+    return _summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
+
+
+def row(case: SweepCase, s: dict, columns: tuple[str, ...]) -> dict:
+    r = {"name": case.name, **case.params}
+    r.update({k: s.get(k) for k in ROW[1:]})
+    r.update({k: s.get(k) for k in columns})
+    return r
+
+
+def progress(k: int, n: int, case: SweepCase, s: dict, stream) -> None:
+    wall = s.get("wall_time_s")
+    extra = f", {s.get('steps')} steps, {wall:.0f} s" if wall is not None else ""
+    msg = f" ({s['message'][:100]})" if s.get("status") in ("unstable", "crashed") else ""
+    print(f"[{k}/{n}] {case.name}: {s.get('status')}{extra}{msg}", file=stream, flush=True)
+
+
+def _pool(jobs: int, comm):
+    """An executor: MPI ranks through MPICommExecutor, else a thread pool of subprocesses."""
+    if comm.size > 1:
+        from mpi4py.futures import MPICommExecutor
+
+        # PETSc initialises collectively over COMM_WORLD: on every rank, before the workers
+        # part (a worker importing it alone would wait for the root forever)
+        import fem_rbc.run  # noqa: F401
+
+        return MPICommExecutor(comm, root=0), run_in_process
+    return ThreadPoolExecutor(max_workers=max(1, jobs)), run_subprocess
+
+
+def run_sweep(sweep: Sweep, jobs: int = 1, comm=None, stream=None) -> list[dict] | None:
+    """Run the cases not yet done, write out/sweep.csv; the rows (root rank; None elsewhere)."""
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD if comm is None else comm
+    stream = sys.stdout if stream is None else stream
+    pool, work = _pool(jobs, comm)
+    with pool as ex:
+        if ex is None:  # an MPI worker rank: it served cases until the root was done
+            return None
+        sweep.out.mkdir(parents=True, exist_ok=True)
+        futures = {ex.submit(work, c, sweep): c for c in sweep.cases}
+        done = {}
+        for k, fut in enumerate(as_completed(futures), 1):  # a line as each case ends
+            case = futures[fut]
+            done[case.name] = fut.result()
+            progress(k, len(futures), case, done[case.name], stream)
+    rows = [row(c, done[c.name], sweep.columns) for c in sweep.cases]
+    write_table(rows, sweep.out / "sweep.csv")
+    return rows
+
+
+def dry_run(sweep: Sweep, stream=None) -> None:
+    """The command line of every case still to run (or why it is skipped)."""
+    import shlex
+
+    stream = sys.stdout if stream is None else stream
+    for c in sweep.cases:
+        mode = plan(c, sweep)
+        text = "done (skipped)" if mode is None else shlex.join(command(c, sweep, mode))
+        print(f"{c.name}: {text}", file=stream)
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
