@@ -6,7 +6,8 @@
    its step limit); the cases are stepped in alternating blocks, each keeps its fastest block.
 2. ``steady``: the issue's target figure, wall time to the steady angle of cases/demo_shear.yaml
    at lambda = 5 (constant_lhs, the faster scheme: see 1) over the same at lambda = 1, both run
-   in this process one after the other.
+   in this process one after the other, at the demo's dt (5 us) and at 20 us (end time 40 ms:
+   lambda = 5 needs about twice the strain to settle).
 
     python benchmarks/viscosity.py >> benchmarks/results/viscosity.jsonl
 """
@@ -52,14 +53,16 @@ def step_costs(n: int) -> list[dict]:
     return out
 
 
-def steady(lam: float) -> dict:
+def steady(lam: float, dt_ms: float = 5e-3) -> dict:
     cfg = cfgmod.load(ROOT / "cases" / "demo_shear.yaml",
-                      [f"fluid.viscosity_ratio={lam}", "output.fields=false"])
+                      [f"fluid.viscosity_ratio={lam}", "output.fields=false",
+                       f"time.dt_ms={dt_ms}", "time.end_time_ms=40.0"])
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         r = run_case(cfg, Path(tmp) / "run", "overwrite", stream=io.StringIO())
         wall = time.perf_counter() - t0
-    return {"lambda": lam, "status": r.status, "wall_s": wall, "steps": r.summary.get("steps"),
+    return {"lambda": lam, "dt_ms": dt_ms, "status": r.status, "wall_s": wall,
+            "steps": r.summary.get("steps"),
             "steady_angle_deg": r.summary.get("steady_angle_deg")}
 
 
@@ -72,10 +75,11 @@ def main() -> None:
     for row in step_costs(args.steps):
         print(json.dumps({**m, **row}), flush=True)
     if not args.skip_steady:
-        one, five = steady(1.0), steady(5.0)
-        print(json.dumps({**m, "bench": "steady", "case": "demo_shear", "scheme": "constant_lhs",
-                          "lambda1": one, "lambda5": five,
-                          "ratio": five["wall_s"] / one["wall_s"]}), flush=True)
+        for dt_ms in (5e-3, 2e-2):  # the demo's step, and 4x (0.01 strain per step)
+            one, five = steady(1.0, dt_ms), steady(5.0, dt_ms)
+            print(json.dumps({**m, "bench": "steady", "case": "demo_shear", "dt_ms": dt_ms,
+                              "scheme": "constant_lhs", "lambda1": one, "lambda5": five,
+                              "ratio": five["wall_s"] / one["wall_s"]}), flush=True)
 
 
 if __name__ == "__main__":
