@@ -1,14 +1,14 @@
 """§5.3: the stable time step and the wall time of the two viscosity schemes against lambda.
 
-    python postprocess/viscosity_dt_limit.py [--lam 1 2 3 5 10] [--explicit-lam 2 5]
+    python postprocess/viscosity_dt_limit.py [--lam 1 2 5 10] [--explicit-lam 5]
            [--out results/viscosity_dt] [--docs docs]
 
 The demo cell (cases/demo_shear.yaml: s* 0.7, 28 x 14 um, 40 points per 10 um, 500/s,
 stationary Stokes) with fluid.viscosity_ratio = lambda:
   constant_lhs (scheme 2.77) under the large-step coupling: the largest dt (bisection in log dt,
-      6 halvings between 10 and 640 us) at which 6 ms run without a guard firing;
-  variable (mu implicit, GMRES) under explicit Euler: the same for a run of 250 steps of the
-      upper bracket, between 0.005 and 0.16 us (the explicit IB limit, 0.039 us at lambda 1).
+      5 halvings between 10 and 640 us) at which 6 ms run without a guard firing;
+  variable (mu implicit, GMRES) under explicit Euler: the same for runs of 200 steps, 3
+      halvings between 0.02 and 0.08 us (the explicit IB limit is 0.039 us at lambda 1).
 Each trial is a short run; the row keeps the stable dt, the first unstable one, and the wall time
 per step and per unit of strain at the stable dt.  Writes viscosity_dt_limit.csv and .png.
 """
@@ -39,7 +39,7 @@ SHEAR = 500.0  # 1/s: a unit of strain is 2 ms
 def trial(lam: float, scheme: str, dt_us: float, out: Path) -> tuple[bool, float]:
     """(stable, wall time per step) of one short run."""
     coupling = "implicit" if scheme == "constant_lhs" else "euler"
-    end_ms = 6.0 if coupling == "implicit" else 250 * dt_us * 1e-3
+    end_ms = 6.0 if coupling == "implicit" else 200 * dt_us * 1e-3
     sets = [f"fluid.viscosity_ratio={lam}", f"fluid.viscosity_scheme={scheme}",
             f"ib.scheme={coupling}", f"time.dt_ms={dt_us * 1e-3:.9e}",
             f"time.end_time_ms={end_ms:.9e}", "time.stop_when_steady=false",
@@ -99,17 +99,17 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--lam", type=float, nargs="+", default=[1.0, 2.0, 3.0, 5.0, 10.0])
-    ap.add_argument("--explicit-lam", type=float, nargs="*", default=[2.0, 5.0])
+    ap.add_argument("--lam", type=float, nargs="+", default=[1.0, 2.0, 5.0, 10.0])
+    ap.add_argument("--explicit-lam", type=float, nargs="*", default=[5.0])
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "viscosity_dt")
     ap.add_argument("--docs", type=Path, default=ROOT / "docs")
     args = ap.parse_args(argv)
     rows = []
     for lam in args.lam:
-        rows.append(bisect(lam, "constant_lhs", 10.0, 640.0, args.out))
+        rows.append(bisect(lam, "constant_lhs", 10.0, 640.0, args.out, halvings=5))
         print(rows[-1], flush=True)
     for lam in args.explicit_lam:
-        rows.append(bisect(lam, "variable", 0.005, 0.16, args.out, halvings=5))
+        rows.append(bisect(lam, "variable", 0.02, 0.08, args.out, halvings=3))
         print(rows[-1], flush=True)
     with (args.docs / "viscosity_dt_limit.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
