@@ -47,7 +47,7 @@ from fem_rbc import compat
 from fem_rbc.flow.fields import to_function
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, gather_owned
-from fem_rbc.flow.stokes import StokesSolver, _to_scipy
+from fem_rbc.flow.stokes import StokesModel, StokesSolver, _to_scipy
 from fem_rbc.membrane import distance
 from fem_rbc.timing import Timer
 
@@ -126,7 +126,7 @@ class ExcessViscosity:
         return gather_owned(self.comm, self.b.getArray().copy())
 
 
-class ConstantLHSStokes:
+class ConstantLHSStokes(StokesModel):
     """Scheme 2.40 with the viscosity contrast by the constant-LHS scheme 2.77, as a FlowModel.
 
     ``solver``: the factorised operator at mu_L = contrast.mu_lhs.  Each step solves
@@ -135,28 +135,17 @@ class ConstantLHSStokes:
         R = (mu_out - mu_L) A + E(mu - mu_out)   (the lag; R = 0 where theta = 0 and mu_L = mu_out)
 
     with mu at the bodies of the step's start (``track``).  It carries u^n, so it is a
-    non-stationary model even at alpha = 0; the response to a load is the constant operator's."""
+    non-stationary model even at alpha = 0; the response to a load (StokesModel.response) is the
+    constant operator's.  ``iterations``: the last fixed-point (or GMRES) count."""
 
     def __init__(self, solver: StokesSolver, excess: ExcessViscosity, contrast: Contrast,
                  timer: Timer, u0: np.ndarray | None = None, tol: float = 1e-10):
-        self.solver, self.excess, self.contrast, self.timer = solver, excess, contrast, timer
-        self.spaces, self.dt, self.u0, self.tol = solver.spaces, solver.params.dt, u0, tol
+        super().__init__(solver, timer, u0)
+        self.excess, self.contrast, self.tol = excess, contrast, tol
         self.traits = FlowTraits(stationary=False, linear=True)
         self._lag: tuple | None = None
         self.iterations = 0
         self.set_indicator(_nowhere)  # no bodies: mu_out everywhere
-
-    @property
-    def n_unknowns(self) -> int | None:
-        return self.solver.n_ur + self.solver.n_pr if self.solver.comm.rank == 0 else None
-
-    @property
-    def setup_timings(self) -> dict[str, float]:
-        return self.solver.timings
-
-    def status(self) -> dict:
-        """Nothing per step (``iterations``: the last solve's fixed-point or GMRES count)."""
-        return {}
 
     def set_indicator(self, indicator: Indicator) -> None:
         """theta(x) from now on (2.74): the nodal excess w = mu - mu_out of the lag."""
@@ -195,12 +184,6 @@ class ConstantLHSStokes:
         u = np.zeros(self.spaces.n_u) if u_prev is None else u_prev
         return self._solve(load, u)
 
-    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
-        load = None if forcing is None else forcing.load(state)
-        with self.timer("solve"):
-            u, p = self._solve(load, state.u)
-        return FlowState(state.t + self.dt, state.step + 1, u, p)
-
     def converged(self, load: np.ndarray | None, u: np.ndarray, max_it: int = 2000
                   ) -> tuple[np.ndarray, np.ndarray]:
         """The fixed point of the lagged solve (stationary Stokes: the variable-mu solution),
@@ -216,28 +199,19 @@ class ConstantLHSStokes:
         raise RuntimeError(f"the constant-LHS iteration did not converge in {max_it} "
                            f"iterations (change {change:.3g})")
 
+    def steady(self, load: np.ndarray | None, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The stationary flow of a load for the current mu (the lag's fixed point)."""
+        return self.converged(load, u)
+
     def initial_state(self, forcing: Forcing | None) -> FlowState:
-        """Stationary Stokes: the converged flow of the initial bodies; otherwise u0 or rest."""
+        """Stationary Stokes: the steady flow of the initial bodies; otherwise u0 or rest."""
         u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
         p = np.zeros(self.spaces.n_p)
         if self.solver.params.alpha == 0:
             load = None if forcing is None else forcing.load(None)
             with self.timer("solve"):
-                u, p = self.converged(load, u)
+                u, p = self.steady(load, u)
         return FlowState(0.0, 0, u, p)
-
-    def response(self, load: np.ndarray) -> np.ndarray:
-        """A load's velocity through the constant operator (the lag does not see it)."""
-        return self.solver.solve_load(load)
-
-    def marker_velocity(self, u: np.ndarray) -> np.ndarray:
-        return u
-
-    def lattice_velocity(self, u: np.ndarray) -> np.ndarray:
-        return self.solver.lattice_velocity(u)
-
-    def lattice_load(self, b_node: np.ndarray) -> np.ndarray:
-        return self.solver.lattice_load(b_node)
 
 
 class VariableStokes(ConstantLHSStokes):
@@ -296,14 +270,9 @@ class VariableStokes(ConstantLHSStokes):
         s.share(out_u, out_p)
         return out_u, out_p
 
-    def initial_state(self, forcing: Forcing | None) -> FlowState:
-        u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
-        p = np.zeros(self.spaces.n_p)
-        if self.solver.params.alpha == 0:
-            load = None if forcing is None else forcing.load(None)
-            with self.timer("solve"):
-                u, p = self._solve(load, u)
-        return FlowState(0.0, 0, u, p)
+    def steady(self, load: np.ndarray | None, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One implicit solve is the stationary flow."""
+        return self._solve(load, u)
 
     def response(self, load: np.ndarray) -> np.ndarray:
         raise NotImplementedError("the variable-viscosity operator has no fixed response")
