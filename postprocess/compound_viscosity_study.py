@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from study_runs import Run, launch_all  # noqa: E402
-from viscosity_contrast_study import CASE, END_MS  # noqa: E402
+from viscosity_contrast_study import CASE, DT_MS, END_MS  # noqa: E402
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
@@ -48,7 +48,8 @@ def compound_runs() -> list[Run]:
         cell = (f"cells=[{{s_star: {S_STAR}, center_um: [15.0, 15.0], angle_deg: 30.0, "
                 f"inclusion_fraction: {phi}}}]")
         out.append(Run(f"s{S_STAR:.3f}_phi{phi:.2f}", CASE, {"phi": phi},
-                       [cell, "fluid.viscosity_ratio=1.0", f"time.end_time_ms={END_MS}"]))
+                       [cell, "fluid.viscosity_ratio=1.0", f"time.end_time_ms={END_MS}",
+                        f"time.dt_ms={DT_MS}"]))
     return out
 
 

@@ -12,8 +12,10 @@ Each point runs cases/viscosity_contrast_shear.yaml (30 x 30 um, 500/s, constant
 large-step coupling) with s* and lambda overridden, until the angle is steady or 15 units of
 strain.  A run is classified from its angle history (cells.csv):
   tank-treading: the run stopped steady;
-  tumbling: the inclination passed through +-90 deg (the long axis turned over);
-  unsteady: neither within 15 strain (e.g. swinging near the transition, or slow).
+  tumbling: the long axis turned past the flow direction (the angle fell below -1 deg, or
+      wrapped through +-90 deg): no steady tank-treading angle;
+  undecided: still drifting at a positive angle after 15 strain (near the transition the
+      approach is slow; --end-ms runs it longer from its checkpoint).
 The transition lambda_c of each s* is bracketed by its last tank-treading and first tumbling
 lambda; Keller-Skalak's lambda* = 2p/(p - 1) (REFERENCE.md, the ellipse of equal s*) is drawn
 beside it.  Re-plotted from the folders without re-running (--plot-only).
@@ -49,25 +51,31 @@ CASE = ROOT / "cases" / "viscosity_contrast_shear.yaml"
 S_STARS = (0.481, 0.7, 0.9)
 LAMBDAS = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
 END_MS = 30.0  # 15 units of strain at 500/s
+DT_MS = 1.0e-2  # the case's step, named so that a longer --end-ms resumes a run
 
 
-def runs(s_stars, lams) -> list[Run]:
+def runs(s_stars, lams, end_ms: float = END_MS) -> list[Run]:
     out = []
     for s in s_stars:
         for lam in lams:
             sets = [f"cells=[{{s_star: {s}, center_um: [15.0, 15.0], angle_deg: 30.0}}]",
-                    f"fluid.viscosity_ratio={lam}", f"time.end_time_ms={END_MS}"]
+                    f"fluid.viscosity_ratio={lam}", f"time.end_time_ms={end_ms}",
+                    f"time.dt_ms={DT_MS}"]
             out.append(Run(f"s{s:.3f}_lam{lam:g}", CASE, {"s_star": s, "lam": lam}, sets))
     return out
 
 
 def classify(summary: dict, theta: np.ndarray) -> str:
-    """tank-treading / tumbling / unsteady from the status and the angle history."""
+    """tank-treading / tumbling / undecided from the status and the angle history: a cell
+    whose long axis turns past the flow direction (angle below -1 deg, or wrapped through
+    +-90) has no steady tank-treading angle; one still drifting at a positive angle is
+    undecided (near the transition the approach is slow; a longer --end-ms decides)."""
     if summary.get("status") == "steady":
         return "tank-treading"
-    if len(theta) > 1 and np.max(np.abs(np.diff(theta))) > 90.0:  # wrapped through +-90
+    wrapped = len(theta) > 1 and np.max(np.abs(np.diff(theta))) > 90.0
+    if wrapped or (len(theta) and np.min(theta) < -1.0):
         return "tumbling"
-    return "unsteady" if summary.get("status") == "finished" else str(summary.get("status"))
+    return "undecided" if summary.get("status") == "finished" else str(summary.get("status"))
 
 
 def row(run: Run, out: Path) -> dict | None:
@@ -160,10 +168,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--s-star", type=float, nargs="+", default=list(S_STARS))
     ap.add_argument("--lam", type=float, nargs="+", default=list(LAMBDAS))
+    ap.add_argument("--end-ms", type=float, default=END_MS,
+                    help="simulated time (a longer one resumes the runs) [ms]")
     ap.add_argument("--force", action="store_true", help="re-run finished runs")
     ap.add_argument("--plot-only", action="store_true", help="only re-plot from the folders")
     args = ap.parse_args(argv)
-    todo = runs(args.s_star, args.lam)
+    todo = runs(args.s_star, args.lam, args.end_ms)
     if not args.plot_only:
         launch_all(todo, args.out, args.jobs, args.force)
     rows = [r for r in (row(x, args.out) for x in todo) if r is not None]
