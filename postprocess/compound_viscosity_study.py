@@ -9,7 +9,7 @@ cubic, eq. 5.5 power law).
 
 Both families run cases/viscosity_contrast_shear.yaml (30 x 30 um, 500/s) in the folder of the
 lambda study (postprocess/viscosity_contrast_study.py: runs it made are reused): the plain cell
-at lambda = 1, 1.25, 1.5, 2, 3 and the compound cells at lambda = 1.  lambda_eff is the linear
+at lambda = 1, 1.25, 1.5, 2, 3, 5 and the compound cells at lambda = 1.  lambda_eff is the linear
 interpolation of lambda against the angle (monotone in lambda; a compound angle above the
 lambda = 1 angle or below the last gives no value).  Writes compound_viscosity.csv and .png.
 """
@@ -31,14 +31,15 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from study_runs import Run, launch_all  # noqa: E402
-from viscosity_contrast_study import CASE, DT_MS, END_MS  # noqa: E402
+from viscosity_contrast_study import CASE, DT_MS, END_MS, classify  # noqa: E402
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
+from fem_rbc.analysis.plots import read_table  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 S_STAR = 0.9
-LAMBDAS = (1.0, 1.25, 1.5, 2.0, 3.0)
+LAMBDAS = (1.0, 1.25, 1.5, 2.0, 3.0, 5.0)
 PHIS = (0.05, 0.1, 0.2, 0.3, 0.4)
 
 
@@ -59,6 +60,15 @@ def angle(run: Run, out: Path) -> float | None:
         return None
     s = json.loads(f.read_text())
     return s.get("steady_angle_deg") if s.get("status") == "steady" else None
+
+
+def motion(run: Run, out: Path) -> str | None:
+    """tank-treading / tumbling / undecided (viscosity_contrast_study.classify)."""
+    f = run.folder(out) / "summary.json"
+    if not f.exists():
+        return None
+    theta = read_table(run.folder(out) / "cells.csv")["theta_deg"]
+    return classify(json.loads(f.read_text()), theta)
 
 
 def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | None:
@@ -87,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in comp:
         a = angle(r, args.out)
         phi = r.params["phi"]
-        rows.append({"phi": phi, "steady_angle_deg": a,
+        rows.append({"phi": phi, "motion": motion(r, args.out), "steady_angle_deg": a,
                      "lambda_eff": None if a is None else lambda_eff(a, lams, angs),
                      "eq_5_4": float(theory.effective_viscosity_cubic(phi)),
                      "eq_5_5": float(theory.effective_viscosity_ratio(phi))})
