@@ -30,7 +30,6 @@ from __future__ import annotations
 import csv
 import io
 import itertools
-import json
 import os
 import re
 import subprocess
@@ -41,6 +40,7 @@ from pathlib import Path
 
 from fem_rbc import config as cfgmod
 from fem_rbc.config import ConfigError
+from fem_rbc.io.run_folder import read_summary
 
 KEYS = ("base", "out", "set", "grid", "cases", "columns")
 ROW = ("name", "status", "message", "steps", "strain", "wall_time_s", "time_per_step_s")
@@ -126,17 +126,10 @@ def load_sweep(path: str | Path) -> Sweep:
     return Sweep(base, out, tuple(cases), tuple(data.get("columns") or ()))
 
 
-def _summary(folder: Path) -> dict | None:
-    try:
-        return json.loads((folder / "summary.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-
-
 def plan(case: SweepCase, sweep: Sweep) -> str | None:
     """--overwrite, --resume, or None (finished or unstable: nothing to do)."""
     folder = sweep.out / case.name
-    s = _summary(folder)
+    s = read_summary(folder)
     if s is not None and s.get("status") in ("finished", "steady", "unstable"):
         return None
     if (folder / "checkpoint.npz").exists():
@@ -160,7 +153,7 @@ def run_subprocess(case: SweepCase, sweep: Sweep) -> dict:
         with (logs / f"{case.name}.log").open("a") as log:
             subprocess.run(command(case, sweep, mode), stdout=log, stderr=subprocess.STDOUT,
                            env=env)
-    return _summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
+    return read_summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
 
 
 def run_in_process(case: SweepCase, sweep: Sweep) -> dict:
@@ -177,7 +170,7 @@ def run_in_process(case: SweepCase, sweep: Sweep) -> dict:
             run_case(cfg, sweep.out / case.name, mode[2:], comm=MPI.COMM_SELF, stream=log)
         except Exception as exc:  # a crashed case is listed, the sweep goes on
             return {"status": "crashed", "message": f"{type(exc).__name__}: {exc}"}
-    return _summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
+    return read_summary(sweep.out / case.name) or {"status": "crashed", "message": "no summary"}
 
 
 def row(case: SweepCase, s: dict, columns: tuple[str, ...]) -> dict:

@@ -17,8 +17,6 @@ lambda = 1 angle or below the last gives no value).  Writes compound_viscosity.c
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import sys
 from pathlib import Path
 
@@ -30,12 +28,12 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from study_runs import Run, launch_all  # noqa: E402
-from viscosity_contrast_study import CASE, DT_MS, END_MS, classify  # noqa: E402
+from study_runs import Run, launch_all, write_csv  # noqa: E402
+from viscosity_contrast_study import CASE, DT_MS, END_MS, read_run  # noqa: E402
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
-from fem_rbc.analysis.plots import read_table  # noqa: E402
+from fem_rbc.io.run_folder import read_summary  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 S_STAR = 0.9
@@ -55,20 +53,9 @@ def compound_runs() -> list[Run]:
 
 
 def angle(run: Run, out: Path) -> float | None:
-    f = run.folder(out) / "summary.json"
-    if not f.exists():
-        return None
-    s = json.loads(f.read_text())
-    return s.get("steady_angle_deg") if s.get("status") == "steady" else None
-
-
-def motion(run: Run, out: Path) -> str | None:
-    """tank-treading / tumbling / undecided (viscosity_contrast_study.classify)."""
-    f = run.folder(out) / "summary.json"
-    if not f.exists():
-        return None
-    theta = read_table(run.folder(out) / "cells.csv")["theta_deg"]
-    return classify(json.loads(f.read_text()), theta)
+    """The steady angle of a run that reached one."""
+    s = read_summary(run.folder(out))
+    return s.get("steady_angle_deg") if s and s.get("status") == "steady" else None
 
 
 def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | None:
@@ -97,14 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     for r in comp:
         a = angle(r, args.out)
         phi = r.params["phi"]
-        rows.append({"phi": phi, "motion": motion(r, args.out), "steady_angle_deg": a,
+        got = read_run(r.folder(args.out))
+        rows.append({"phi": phi, "motion": got and got[1], "steady_angle_deg": a,
                      "lambda_eff": None if a is None else lambda_eff(a, lams, angs),
                      "eq_5_4": float(theory.effective_viscosity_cubic(phi)),
                      "eq_5_5": float(theory.effective_viscosity_ratio(phi))})
-    with (args.docs / "compound_viscosity.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(args.docs / "compound_viscosity.csv", rows)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
     a1.plot(lams, angs, "o-", label="plain cell, lambda")
     a1.set_xlabel("lambda")

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import csv
 import fnmatch
-import json
 import os
 import shlex
 import subprocess
@@ -28,6 +27,7 @@ import numpy as np
 
 from fem_rbc import units
 from fem_rbc.analysis.plots import read_table
+from fem_rbc.io.run_folder import read_summary
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 10.0  # channel height [um]
@@ -80,14 +80,6 @@ def select(runs: dict[str, Run], patterns: list[str] | None, default: list[str])
     return chosen
 
 
-def _summary(folder: Path) -> dict | None:
-    f = folder / "summary.json"
-    try:
-        return json.loads(f.read_text()) if f.exists() else None
-    except (OSError, json.JSONDecodeError):
-        return None
-
-
 def command(run: Run, out: Path, mode: str) -> list[str]:
     """The fem_rbc command line of one run (mode: --overwrite or --resume)."""
     cmd = [sys.executable, "-m", "fem_rbc", "run", str(run.case), "--out", str(run.folder(out)),
@@ -104,7 +96,7 @@ def launch(run: Run, out: Path, wall_strain_end_ms: float, force: bool,
     time, so a longer --wall-strain extends the runs; anything else starts afresh.
     """
     folder = run.folder(out)
-    s = _summary(folder)
+    s = read_summary(folder)
     mode = "--overwrite"
     if s is not None and not force:
         done_ms = s.get("t_us", 0.0) * 1e-3
@@ -132,7 +124,7 @@ def launch(run: Run, out: Path, wall_strain_end_ms: float, force: bool,
         log.write("$ " + " ".join(cmd) + "\n")
         log.flush()
         rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT).returncode
-    s = _summary(folder) or {}
+    s = read_summary(folder) or {}
     return (f"{run.name}: rc {rc}, {s.get('status')}, {s.get('steps')} steps, "
             f"{s.get('wall_time_s', 0):.0f} s ({mode[2:]})")
 
@@ -169,7 +161,7 @@ class Result:
 
 def read(run: Run, out: Path) -> Result | None:
     folder = run.folder(out)
-    s = _summary(folder)
+    s = read_summary(folder)
     f = folder / "cells.csv"
     if s is None or not f.exists():
         return None

@@ -27,8 +27,6 @@ viscosity_contrast_shapes.png (Fig. 5.2: final outlines over s* x lambda).
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import sys
 from pathlib import Path
 
@@ -40,11 +38,12 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from study_runs import Run, launch_all  # noqa: E402
+from study_runs import Run, launch_all, write_csv  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
 from fem_rbc.analysis.plots import read_table  # noqa: E402
 from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
+from fem_rbc.io.run_folder import read_summary  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "cases" / "viscosity_contrast_shear.yaml"
@@ -78,26 +77,26 @@ def classify(summary: dict, theta: np.ndarray) -> str:
     return "undecided" if summary.get("status") == "finished" else str(summary.get("status"))
 
 
-def row(run: Run, out: Path) -> dict | None:
-    f = run.folder(out) / "summary.json"
-    if not f.exists():
+def read_run(folder: Path) -> tuple[dict, str] | None:
+    """(summary, motion) of a run folder (:func:`classify`), or None if it has no summary."""
+    s = read_summary(folder)
+    if s is None:
         return None
-    s = json.loads(f.read_text())
-    c = read_table(run.folder(out) / "cells.csv")
+    return s, classify(s, read_table(folder / "cells.csv")["theta_deg"])
+
+
+def row(run: Run, out: Path) -> dict | None:
+    got = read_run(run.folder(out))
+    if got is None:
+        return None
+    s, motion = got
     s_star, lam = run.params["s_star"], run.params["lam"]
     p = theory.ellipse_for_reduced_area(s_star)
-    return {"s_star": s_star, "lambda": lam, "motion": classify(s, c["theta_deg"]),
+    return {"s_star": s_star, "lambda": lam, "motion": motion,
             "steady_angle_deg": s.get("steady_angle_deg"), "strain": s.get("strain"),
             "ks_angle_deg": theory.keller_skalak_angle_for_reduced_area(s_star, lam),
             "ks_lambda_star": theory.tumbling_threshold(p),
             "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s")}
-
-
-def write_csv(rows: list[dict], path: Path) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def transition(rows: list[dict], s_star: float) -> tuple[float | None, float | None]:
@@ -179,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [r for r in (row(x, args.out) for x in todo) if r is not None]
     if not rows:
         raise SystemExit(f"{args.out}: no finished runs to plot")
-    write_csv(rows, args.docs / "viscosity_contrast_angles.csv")
+    write_csv(args.docs / "viscosity_contrast_angles.csv", rows)
     plot_angles(rows, args.docs / "viscosity_contrast_angles.png")
     plot_shapes(todo, args.out, args.docs / "viscosity_contrast_shapes.png")
     for s in sorted({x["s_star"] for x in rows}):

@@ -16,7 +16,6 @@ per step and per unit of strain at the stable dt.  Writes viscosity_dt_limit.csv
 from __future__ import annotations
 
 import argparse
-import csv
 import io
 import sys
 from pathlib import Path
@@ -29,6 +28,8 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "postprocess"))
+from study_runs import write_csv  # noqa: E402
 
 from fem_rbc import config as cfgmod  # noqa: E402
 from fem_rbc.run import run_case  # noqa: E402
@@ -111,10 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     for lam in args.explicit_lam:
         rows.append(bisect(lam, "variable", 0.02, 0.08, args.out, halvings=3))
         print(rows[-1], flush=True)
-    with (args.docs / "viscosity_dt_limit.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(args.docs / "viscosity_dt_limit.csv", rows)
     plot(rows, args.docs / "viscosity_dt_limit.png")
     return 0
 

@@ -27,6 +27,11 @@ def _initial_velocity(cfg, ph, spaces, comm: MPI.Comm):
     return None
 
 
+def _contrast(cfg, ph, grid) -> Contrast:
+    """The viscosity contrast of the case (§2.7), in code units."""
+    return Contrast(ph.mu, cfg.fluid.viscosity_ratio, grid.h, grid.length)
+
+
 def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> FlowModel:
     """Scheme 2.40: alpha = 0 (flow.model: stokes) or 1 (unsteady_stokes); with a viscosity
     contrast (fluid.viscosity_ratio != 1) the model of fluid.viscosity_scheme (§2.7)."""
@@ -35,9 +40,8 @@ def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> FlowModel:
                           **_drive(ph))
     u0 = _initial_velocity(cfg, ph, spaces, comm)
     if cfg.fluid.viscosity_ratio != 1.0:
-        contrast = Contrast(ph.mu, cfg.fluid.viscosity_ratio, grid.h, grid.length)
-        return contrast_model(cfg.fluid.viscosity_scheme, spaces, params, contrast, timer,
-                              comm, u0)
+        return contrast_model(cfg.fluid.viscosity_scheme, spaces, params,
+                              _contrast(cfg, ph, grid), timer, comm, u0)
     return StokesModel(StokesSolver(spaces, params, comm), timer, u0)
 
 
@@ -49,9 +53,9 @@ def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavie
     u0 = _initial_velocity(cfg, ph, spaces, comm)
     kw = {"incremental": cfg.flow.splitting == "incremental", "advection": cfg.flow.advection}
     if cfg.fluid.viscosity_ratio != 1.0:  # the contrast in the diffusion step (§2.7)
-        contrast = Contrast(ph.mu, cfg.fluid.viscosity_ratio, grid.h, grid.length)
         return LIE_SCHEMES[cfg.fluid.viscosity_scheme](
-            spaces, params, contrast, timer, cfg.flow.advection_cfl, u0, comm, **kw)
+            spaces, params, _contrast(cfg, ph, grid), timer, cfg.flow.advection_cfl, u0, comm,
+            **kw)
     return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl, u0, comm, **kw)
 
 

@@ -121,8 +121,14 @@ class LieNavierStokes:
         projected, advected = self._project_advect(state)
         load = None if forcing is None else forcing.load(projected)
         with self.timer("diffusion"):
-            u = self.diffusion.solve(advected, load, projected.p if self.incremental else None)
+            u = self._diffuse(advected, load, projected.p if self.incremental else None)
         return FlowState(state.t + self.dt, state.step + 1, u, projected.p)
+
+    def _diffuse(self, advected: np.ndarray, load: np.ndarray | None,
+                 p: np.ndarray | None) -> np.ndarray:
+        """Step 4, the diffusion (2.31), from u* = u^{n+2/6} (a viscosity contrast overrides
+        it, fem_rbc.flow.viscosity_ns)."""
+        return self.diffusion.solve(advected, load, p)
 
     def _project_advect(self, state: FlowState) -> tuple[FlowState, np.ndarray]:
         """Steps 1 and 3, which do not see the IB force: a second step from the same state

@@ -212,7 +212,7 @@ class StokesSolver:
         return ksp
 
     def back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
-                         ) -> np.ndarray:
+                        ) -> np.ndarray:
         """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
         b = self.b.getArray()
         b[: self.n_ur] = rhs_u

@@ -31,6 +31,7 @@ they are (P2 on T_2h for Taylor-Hood, P1 on T_h for P1-iso-P2).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -126,7 +127,88 @@ class ExcessViscosity:
         return gather_owned(self.comm, self.b.getArray().copy())
 
 
-class ConstantLHSStokes(StokesModel):
+class ContrastTerms:
+    """What every contrast model takes from mu(x) (2.74-2.75): the nodal excess w = mu - mu_out
+    of the current bodies, the lag R u = E(w) u + (mu_out - mu_L) A u of 2.77 and the reduced
+    excess K^T E(w) K (with its wall part K^T E(w) g) of 2.76.  ``base``: a StokesSolver of the
+    channel, for its unit-mu Laplacian A, its reduction and its communicator."""
+
+    def __init__(self, spaces: FlowSpaces, base: StokesSolver, contrast: Contrast,
+                 timer: Timer):
+        self.excess = ExcessViscosity(spaces, base.comm)
+        self.base, self.contrast, self.timer = base, contrast, timer
+        self.set(_nowhere)  # no bodies: mu_out everywhere
+
+    def set(self, indicator: Indicator) -> None:
+        """theta(x) from now on (2.74)."""
+        c = self.contrast
+        with self.timer("viscosity"):
+            self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
+            # collective: the assembly of the excess runs on every rank or on none
+            self.w_any = self.base.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
+
+    def remainder(self, u: np.ndarray) -> np.ndarray:
+        """R u = (a_mu - mu_L (grad, grad)) u on the full dofs (complete on rank 0)."""
+        c = self.contrast
+        with self.timer("viscosity"):
+            Ru = self.excess.apply(self.w, u) if self.w_any else np.zeros_like(u)
+            if c.mu_lhs != c.mu_out and self.base.comm.rank == 0:
+                Ru += (c.mu_out - c.mu_lhs) * (self.base.mat["A"] @ u)
+        return Ru
+
+    def reduced(self) -> tuple[sp.csr_matrix | None, np.ndarray | None]:
+        """(K^T E K, K^T E g) of the current w (rank 0; (None, None) elsewhere)."""
+        b = self.base
+        with self.timer("viscosity"):
+            E = self.excess.matrix(self.w)
+        if b.comm.rank != 0:
+            return None, None
+        return (b.Kt @ E @ b.red.K_u).tocsr(), b.Kt @ (E @ b.red.g)
+
+
+class _ContrastStokes(StokesModel):
+    """Scheme 2.40 with a viscosity contrast: the bodies set mu (``track``), ``_solve`` is the
+    scheme's, ``steady`` its stationary flow.  ``iterations``: the last fixed-point (or GMRES)
+    count."""
+
+    def __init__(self, solver: StokesSolver, terms: ContrastTerms, timer: Timer,
+                 u0: np.ndarray | None = None, tol: float = 1e-10):
+        super().__init__(solver, timer, u0)
+        self.terms, self.contrast, self.tol = terms, terms.contrast, tol
+        self.iterations = 0
+
+    def set_indicator(self, indicator: Indicator) -> None:
+        """theta(x) from now on (2.74)."""
+        self.terms.set(indicator)
+
+    def track(self, bodies) -> None:
+        """mu of the bodies' membranes (called by the coupling at the start of a step)."""
+        self.set_indicator(self.contrast.membranes(bodies))
+
+    def _solve(self, load: np.ndarray | None, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def steady(self, load: np.ndarray | None, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """One step's solve from u_prev (rest if None)."""
+        u = np.zeros(self.spaces.n_u) if u_prev is None else u_prev
+        return self._solve(load, u)
+
+    def initial_state(self, forcing: Forcing | None) -> FlowState:
+        """Stationary Stokes: the steady flow of the initial bodies; otherwise u0 or rest."""
+        u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
+        p = np.zeros(self.spaces.n_p)
+        if self.solver.params.alpha == 0:
+            load = None if forcing is None else forcing.load(None)
+            with self.timer("solve"):
+                u, p = self.steady(load, u)
+        return FlowState(0.0, 0, u, p)
+
+
+class ConstantLHSStokes(_ContrastStokes):
     """Scheme 2.40 with the viscosity contrast by the constant-LHS scheme 2.77, as a FlowModel.
 
     ``solver``: the factorised operator at mu_L = contrast.mu_lhs.  Each step solves
@@ -136,53 +218,27 @@ class ConstantLHSStokes(StokesModel):
 
     with mu at the bodies of the step's start (``track``).  It carries u^n, so it is a
     non-stationary model even at alpha = 0; the response to a load (StokesModel.response) is the
-    constant operator's.  ``iterations``: the last fixed-point (or GMRES) count."""
+    constant operator's."""
 
-    def __init__(self, solver: StokesSolver, excess: ExcessViscosity, contrast: Contrast,
-                 timer: Timer, u0: np.ndarray | None = None, tol: float = 1e-10):
-        super().__init__(solver, timer, u0)
-        self.excess, self.contrast, self.tol = excess, contrast, tol
+    def __init__(self, solver: StokesSolver, terms: ContrastTerms, timer: Timer,
+                 u0: np.ndarray | None = None, tol: float = 1e-10):
+        super().__init__(solver, terms, timer, u0, tol)
         self.traits = FlowTraits(stationary=False, linear=True)
         self._lag: tuple | None = None
-        self.iterations = 0
-        self.set_indicator(_nowhere)  # no bodies: mu_out everywhere
 
     def set_indicator(self, indicator: Indicator) -> None:
-        """theta(x) from now on (2.74): the nodal excess w = mu - mu_out of the lag."""
-        c = self.contrast
-        self.indicator = indicator
-        with self.timer("viscosity"):
-            self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
-            # collective: the assembly of the excess runs on every rank or on none
-            self.w_any = self.solver.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
+        super().set_indicator(indicator)
         self._lag = None
 
-    def track(self, bodies) -> None:
-        """mu of the bodies' membranes (called by the coupling at the start of a step)."""
-        self.set_indicator(self.contrast.membranes(bodies))
-
-    def _lagged(self, u: np.ndarray) -> np.ndarray | None:
-        """-R u = -(E(w) u + (mu_out - mu_L) A u) (rank 0), memoised on u (the implicit
-        coupling's two steps from one state)."""
+    def _lagged(self, u: np.ndarray) -> np.ndarray:
+        """-R u (rank 0), memoised on u (the implicit coupling's two steps from one state)."""
         if self._lag is None or self._lag[0] is not u:
-            c = self.contrast
-            with self.timer("viscosity"):
-                Ru = self.excess.apply(self.w, u) if self.w_any else np.zeros_like(u)
-                if c.mu_lhs != c.mu_out and self.solver.comm.rank == 0:
-                    Ru += (c.mu_out - c.mu_lhs) * (self.solver.mat["A"] @ u)
-            self._lag = (u, -Ru)
+            self._lag = (u, -self.terms.remainder(u))
         return self._lag[1]
 
     def _solve(self, load: np.ndarray | None, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lag = self._lagged(u)
-        total = lag if load is None else (load if lag is None else load + lag)
-        return self.solver.solve(total, u)
-
-    def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
-        """The lagged solve from u_prev (rest if None)."""
-        u = np.zeros(self.spaces.n_u) if u_prev is None else u_prev
-        return self._solve(load, u)
+        return self.solver.solve(lag if load is None else load + lag, u)
 
     def converged(self, load: np.ndarray | None, u: np.ndarray, max_it: int = 2000
                   ) -> tuple[np.ndarray, np.ndarray]:
@@ -203,18 +259,8 @@ class ConstantLHSStokes(StokesModel):
         """The stationary flow of a load for the current mu (the lag's fixed point)."""
         return self.converged(load, u)
 
-    def initial_state(self, forcing: Forcing | None) -> FlowState:
-        """Stationary Stokes: the steady flow of the initial bodies; otherwise u0 or rest."""
-        u = np.zeros(self.spaces.n_u) if self.u0 is None else self.u0
-        p = np.zeros(self.spaces.n_p)
-        if self.solver.params.alpha == 0:
-            load = None if forcing is None else forcing.load(None)
-            with self.timer("solve"):
-                u, p = self.steady(load, u)
-        return FlowState(0.0, 0, u, p)
 
-
-class VariableStokes(ConstantLHSStokes):
+class VariableStokes(_ContrastStokes):
     """Scheme 2.40 with mu(x) implicit (2.76), as a FlowModel: each step solves
 
         [alpha rho/dt M + mu_out A + E(mu - mu_out)] u^{n+1} + B^T p = f + alpha rho/dt M u^n
@@ -223,21 +269,17 @@ class VariableStokes(ConstantLHSStokes):
     operator of ``solver`` (mu_out).  The operator changes with the bodies, so no Green's table:
     explicit couplings only."""
 
-    def __init__(self, solver: StokesSolver, excess: ExcessViscosity, contrast: Contrast,
-                 timer: Timer, u0: np.ndarray | None = None, tol: float = 1e-10):
-        self._x: np.ndarray | None = None
-        super().__init__(solver, excess, contrast, timer, u0, tol)
+    def __init__(self, solver: StokesSolver, terms: ContrastTerms, timer: Timer,
+                 u0: np.ndarray | None = None, tol: float = 1e-10):
+        super().__init__(solver, terms, timer, u0, tol)
         self.traits = FlowTraits(stationary=solver.params.alpha == 0, linear=True,
                                  constant_viscosity=False)
+        self._x: np.ndarray | None = None
+        self.E_r, self.E_g = self.terms.reduced()  # of the terms' current mu
 
     def set_indicator(self, indicator: Indicator) -> None:
-        c, s = self.contrast, self.solver
-        self.indicator = indicator
-        with self.timer("viscosity"):
-            E = self.excess.matrix((c.mu_in - c.mu_out) * indicator(self.excess.points))
-            if s.comm.rank == 0:
-                self.E_r = (s.Kt @ E @ s.red.K_u).tocsr()
-                self.E_g = s.Kt @ (E @ s.red.g)  # the wall values' part: to the right side
+        super().set_indicator(indicator)
+        self.E_r, self.E_g = self.terms.reduced()
 
     def _operator(self) -> spla.LinearOperator:
         s, n = self.solver, self.solver.n_ur + self.solver.n_pr
@@ -257,12 +299,12 @@ class VariableStokes(ConstantLHSStokes):
         out_u, out_p = np.empty(s.spaces.n_u), np.empty(s.spaces.n_p)
         if s.comm.rank == 0:
             rhs_u, rhs_p = s.rhs(load, u)
-            b = np.r_[rhs_u - self.E_g, rhs_p * np.ones(s.n_pr)]
+            b = np.r_[rhs_u - self.E_g, rhs_p]
             prec = spla.LinearOperator((len(b), len(b)), matvec=lambda r: s.back_substitute(
                 r[: s.n_ur], r[s.n_ur:]).copy())
             x, info, self.iterations = compat.gmres(self._operator(), b, prec, self.tol,
                                                     x0=self._x)
-            self._x = x  # the next step's first guess (mu and u change little per step)
+            self._x = x  # the next solve's first guess (measured: about 10 % fewer iterations)
             if info != 0:
                 raise RuntimeError(f"the variable-viscosity solve did not converge "
                                    f"({self.iterations} GMRES iterations)")
@@ -285,9 +327,7 @@ SCHEMES = {"constant_lhs": ConstantLHSStokes, "variable": VariableStokes}
 def contrast_model(scheme: str, spaces: FlowSpaces, solver_params, contrast: Contrast,
                    timer: Timer, comm: MPI.Comm, u0: np.ndarray | None = None):
     """The model of ``scheme`` with its factorised operator (mu_L for constant_lhs, mu_out for
-    variable) and the excess-viscosity assembler."""
-    import dataclasses
-
+    variable) and the contrast's terms."""
     mu = contrast.mu_lhs if scheme == "constant_lhs" else contrast.mu_out
     solver = StokesSolver(spaces, dataclasses.replace(solver_params, mu=mu), comm)
-    return SCHEMES[scheme](solver, ExcessViscosity(spaces, comm), contrast, timer, u0)
+    return SCHEMES[scheme](solver, ContrastTerms(spaces, solver, contrast, timer), timer, u0)

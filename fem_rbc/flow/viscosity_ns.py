@@ -23,10 +23,10 @@ from mpi4py import MPI
 
 from fem_rbc import compat
 from fem_rbc.flow.lie_ns import LieNavierStokes
-from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
+from fem_rbc.flow.model import FlowTraits
 from fem_rbc.flow.spaces import FlowSpaces
 from fem_rbc.flow.stokes import StokesParams
-from fem_rbc.flow.viscosity import Contrast, ExcessViscosity, Indicator, _nowhere
+from fem_rbc.flow.viscosity import Contrast, ContrastTerms, Indicator
 from fem_rbc.timing import Timer
 
 
@@ -40,43 +40,25 @@ class ConstantLHSLie(LieNavierStokes):
         mu = self._diffusion_mu(contrast)
         super().__init__(spaces, dataclasses.replace(params, mu=mu), timer, cfl, u0, comm, **kw)
         # the body force was computed for mu_out (the drive of fem_rbc.scene.physics): kept
-        self.excess = ExcessViscosity(spaces, comm)
+        self.terms = ContrastTerms(spaces, self.projection, contrast, timer)
         self.visc_iterations = 0
-        self.set_indicator(_nowhere)
 
     @staticmethod
     def _diffusion_mu(contrast: Contrast) -> float:
         return contrast.mu_lhs
 
     def set_indicator(self, indicator: Indicator) -> None:
-        c = self.contrast
-        with self.timer("viscosity"):
-            self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
-            self.w_any = self.projection.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
+        """theta(x) from now on (2.74)."""
+        self.terms.set(indicator)
 
     def track(self, bodies) -> None:
         self.set_indicator(self.contrast.membranes(bodies))
 
-    def _remainder(self, u: np.ndarray) -> np.ndarray:
-        """(a_mu - mu_L (grad, grad)) u on the full dofs (rank 0)."""
-        c = self.contrast
-        with self.timer("viscosity"):
-            Ru = self.excess.apply(self.w, u) if self.w_any else np.zeros_like(u)
-            if c.mu_lhs != c.mu_out and self.projection.comm.rank == 0:
-                Ru += (c.mu_out - c.mu_lhs) * (self.projection.mat["A"] @ u)
-        return Ru
-
     def _diffuse(self, advected: np.ndarray, load: np.ndarray | None,
                  p: np.ndarray | None) -> np.ndarray:
-        lag = -self._remainder(advected)
+        """2.77: the remainder of a_mu applied to u* = u^{n+2/6} on the right."""
+        lag = -self.terms.remainder(advected)
         return self.diffusion.solve(advected, lag if load is None else load + lag, p)
-
-    def step(self, state: FlowState, forcing: Forcing | None) -> FlowState:
-        projected, advected = self._project_advect(state)
-        load = None if forcing is None else forcing.load(projected)
-        with self.timer("diffusion"):
-            u = self._diffuse(advected, load, projected.p if self.incremental else None)
-        return FlowState(state.t + self.dt, state.step + 1, u, projected.p)
 
 
 class VariableLie(ConstantLHSLie):
@@ -84,9 +66,10 @@ class VariableLie(ConstantLHSLie):
     Helmholtz operator, preconditioned by the factorised constant-mu_out one."""
 
     def __init__(self, *args, **kw):
-        self._x: np.ndarray | None = None
         super().__init__(*args, **kw)
         self.traits = FlowTraits(stationary=False, linear=False, constant_viscosity=False)
+        self._x: np.ndarray | None = None
+        self.E_r, self.E_g = self.terms.reduced()  # of the terms' current mu
 
     @staticmethod
     def _diffusion_mu(contrast: Contrast) -> float:
@@ -94,12 +77,7 @@ class VariableLie(ConstantLHSLie):
 
     def set_indicator(self, indicator: Indicator) -> None:
         super().set_indicator(indicator)
-        base = self.projection
-        with self.timer("viscosity"):
-            E = self.excess.matrix(self.w)
-            if base.comm.rank == 0:
-                self.E_r = (base.Kt @ E @ base.red.K_u).tocsr()
-                self.E_g = base.Kt @ (E @ base.red.g)
+        self.E_r, self.E_g = self.terms.reduced()
 
     def _diffuse(self, advected: np.ndarray, load: np.ndarray | None,
                  p: np.ndarray | None) -> np.ndarray:

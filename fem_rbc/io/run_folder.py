@@ -67,6 +67,12 @@ def _read_json(path: Path) -> Any:
         return None
 
 
+def read_summary(folder: Path) -> dict | None:
+    """The summary.json of a run folder, or None (missing, unreadable or not a mapping)."""
+    s = _read_json(Path(folder) / "summary.json")
+    return s if isinstance(s, dict) else None
+
+
 def has_marker(path: Path) -> bool:
     """True if folder `path` holds a readable fem_rbc marker."""
     marker = _read_json(path / MARKER)
