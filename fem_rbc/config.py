@@ -99,8 +99,9 @@ class FlowConfig:
     shear_rate_per_s: float = _f(500.0, "shear rate of the Couette drive [1/s]", 0, 1e6)
     element: str = _f("taylor_hood", "velocity/pressure pair",
                       choices=("taylor_hood", "p1_iso_p2"))
-    solver: str = _f("mumps", "linear solver: mumps (LU) or fieldsplit (Schur FGMRES)",
-                     choices=("mumps", "fieldsplit"))
+    solver: str = _f("fast", "linear solver: fast (FFT in x, banded LU in y; the periodic "
+                     "channel's shift symmetry), mumps (sparse LDL^T) or fieldsplit (Schur "
+                     "FGMRES, flow.model stokes only)", choices=("fast", "mumps", "fieldsplit"))
     initial: str = _f("rest", "initial fluid state of unsteady_stokes, navier_stokes: rest or "
                       "steady (the cell-free drive)", choices=("rest", "steady"))
     splitting: str = _f("incremental", "navier_stokes: incremental (the diffusion step 2.31 "
@@ -419,7 +420,7 @@ def check_consistency(cfg: CaseConfig) -> None:
         # measured: the selfp Schur preconditioner does not converge in 500 iterations at
         # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
         raise ConfigError(f"flow.solver: fieldsplit supports flow.model stokes only, got "
-                          f"{cfg.flow.model}; expected flow.solver mumps")
+                          f"{cfg.flow.model}; expected flow.solver fast or mumps")
     if cfg.flow.advection == "consistent" and cfg.flow.element != "taylor_hood":
         raise ConfigError(f"flow.advection: consistent needs flow.element taylor_hood, got "
                           f"{cfg.flow.element}; expected flow.advection lattice")

@@ -88,17 +88,19 @@ def test_repulsion_keeps_the_membrane_off_a_cylinder(comm_tmp, k_r):
 
 def test_compound_cell_step_limit_fails_cleanly(comm_tmp):
     """The edge of the large step with an inclusion (demo grid, 500/s): 80 us (0.04 strain per
-    step) runs 6 ms; 160 us over-stretches the membrane within 75 steps (at step 37 or 49 as
-    round-off goes: a spring's strain or the cell's area trips first), and the run stops with
-    status "unstable", the guard and the step named, the last good state in the checkpoint."""
+    step) runs 6 ms; 400 us over-stretches the membrane at step 12 (measured with either flow
+    solver; 320 us runs 12 ms), and the run stops with status "unstable", the guard and the step
+    named, the last good state in the checkpoint.  Between 160 and 320 us lies a marginal band
+    where a slow mode trips a guard near step 50 or not, as round-off goes (MUMPS at 160 us: step
+    49; the fast solver: not in 12 ms), so the test stays clear of it."""
     stable = dict(COMPOUND, time={"dt_ms": 0.08, "end_time_ms": 6.0, "output_every": 5})
     _run(stable, comm_tmp / "edge_ok")
-    data = dict(COMPOUND, time={"dt_ms": 0.16, "end_time_ms": 12.0, "output_every": 5})
+    data = dict(COMPOUND, time={"dt_ms": 0.4, "end_time_ms": 12.0, "output_every": 5})
     res = run_case(cfgmod.from_dict(data), comm_tmp / "edge", "overwrite", stream=io.StringIO())
     assert res.status == "unstable" and "reduce time.dt_ms" in res.message
     assert "spring strain" in res.message or "cell area changed" in res.message
     failed = int(res.message.split("step ")[1].split(",")[0])
-    assert 0 < failed < 75 and res.summary["steps"] == failed - 1  # the last accepted step
+    assert 0 < failed < 20 and res.summary["steps"] == failed - 1  # the last accepted step
     from fem_rbc.io.checkpoint import load_checkpoint
 
     ck = load_checkpoint(comm_tmp / "edge" / "checkpoint.npz")  # the last periodic one

@@ -81,11 +81,14 @@ def build_reduction(spaces: FlowSpaces, u_bottom: float = 0.0, u_top: float = 0.
          (np.r_[2 * rows, 2 * rows + 1], np.r_[2 * r[rows], 2 * r[rows] + 1])),
         shape=(spaces.n_u, n_ur))
     g = wall_velocity(spaces, u_bottom, u_top)
-    return Reduction(K_u, g, _pressure_reduction(spaces), lattice_dof)
+    return Reduction(K_u, g, pressure_reduction(spaces), lattice_dof)
 
 
-def _pressure_reduction(spaces: FlowSpaces) -> sp.csr_matrix:
-    """K_p: coarse periodic P1 pressure (minus one pinned node) -> P1 nodes of the pressure mesh."""
+def pressure_reduction(spaces: FlowSpaces, pin: bool = True) -> sp.csr_matrix:
+    """K_p: coarse periodic P1 pressure -> P1 nodes of the pressure mesh.  ``pin``: without the
+    coarse node 0 (at the origin), whose pressure is then zero; else all coarse nodes (the
+    constant is then a null vector of the saddle-point operator).  Column of coarse node
+    (ci, cj): cj * ncx + ci, minus one with the pin."""
     grid = spaces.grid
     ncx, ncy = grid.nx // 2, grid.ny // 2  # coarse grid T_2h
     fine = spaces.element == "p1_iso_p2"
@@ -111,7 +114,8 @@ def _pressure_reduction(spaces: FlowSpaces) -> sp.csr_matrix:
         cols = np.r_[a, b]
         vals = np.full(2 * n_p, 0.5)
     # pin coarse node 0 (at the origin): drop its column
-    keep = cols != 0
-    K = sp.csr_matrix((vals[keep], (rows[keep], cols[keep] - 1)), shape=(n_p, ncx * (ncy + 1) - 1))
+    keep = cols != 0 if pin else np.ones(len(cols), dtype=bool)
+    K = sp.csr_matrix((vals[keep], (rows[keep], cols[keep] - int(pin))),
+                      shape=(n_p, ncx * (ncy + 1) - int(pin)))
     K.sum_duplicates()
     return K

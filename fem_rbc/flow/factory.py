@@ -49,7 +49,7 @@ def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavie
     """The Lie splitting of §2.5.2 (2.29)-(2.31) with wave-like advection (2.42)-(2.46), the
     scheme of flow.advection (fem_rbc.flow.advection_registry)."""
     spaces = make_spaces(grid, cfg.flow.element, comm)
-    params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, **_drive(ph))
+    params = StokesParams(rho=ph.rho, alpha=1, dt=ph.dt, solver=cfg.flow.solver, **_drive(ph))
     u0 = _initial_velocity(cfg, ph, spaces, comm)
     kw = {"incremental": cfg.flow.splitting == "incremental", "advection": cfg.flow.advection}
     if cfg.fluid.viscosity_ratio != 1.0:  # the contrast in the diffusion step (§2.7)

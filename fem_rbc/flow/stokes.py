@@ -5,8 +5,10 @@
 alpha = 0: stationary Stokes (eq. 2.5-2.6), alpha = 1: non-stationary Stokes (eq. 2.7-2.8),
 backward Euler.  The bilinear forms are plain UFL; dolfinx assembles them once, the constraint
 reduction K (periodicity, walls, P1-iso-P2 pressure; :mod:`fem_rbc.flow.constraints`) is applied
-with scipy.sparse, and the reduced saddle-point matrix is factorised once (MUMPS) for the given
-(dt, mu).  A step then costs two sparse mat-vecs and one back-substitution; no FE assembly.
+with scipy.sparse, and the reduced saddle-point matrix is factorised once for the given (dt, mu):
+by default (``solver="fast"``) through its Fourier blocks in x (fem_rbc.flow.fast: the operator
+is invariant under 2h shifts of the periodic channel), else by MUMPS.  A step then costs two
+sparse mat-vecs and one back-substitution; no FE assembly.
 
 Parallel runs (mpirun) assemble the forms distributed over the ranks, then gather the matrices
 on rank 0, which factorises and solves; the solution is broadcast.  For the 2D channels of this
@@ -27,12 +29,13 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fem_rbc.flow.constraints import Reduction, build_reduction
+from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
+from fem_rbc.flow.fast import FastSaddle
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, trial_test
 from fem_rbc.timing import Timer
 
-SOLVERS = ("mumps", "fieldsplit")
+SOLVERS = ("fast", "mumps", "fieldsplit")
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,8 @@ class StokesParams:
     mu: viscosity; rho: density; alpha: 0 stationary, 1 non-stationary; dt: time step (only
     used when alpha = 1); u_bottom/u_top: x-velocity of the walls y = 0 / y = H;
     body_force: constant f_p (force per volume), e.g. the Poiseuille pressure gradient.
+    solver: ``fast`` (FFT in x, banded LU in y: fem_rbc.flow.fast), ``mumps`` (sparse LDL^T) or
+    ``fieldsplit`` (Schur-complement FGMRES, stationary only; rtol its tolerance).
     """
 
     mu: float
@@ -51,7 +56,7 @@ class StokesParams:
     u_bottom: float = 0.0
     u_top: float = 0.0
     body_force: tuple[float, float] = (0.0, 0.0)
-    solver: str = "mumps"
+    solver: str = "fast"
     rtol: float = 1e-10
 
 
@@ -148,7 +153,7 @@ class StokesSolver:
         self.mat = {k: assemble_scipy(f, comm) for k, f in mats.items()}
         self.timings["assemble_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        self.ksp = None
+        self.ksp = self.fast = None
         if comm.rank == 0:
             self._setup_rank0()
         self.timings["factor_s"] = time.perf_counter() - t0
@@ -173,8 +178,13 @@ class StokesSolver:
         self.p_weight = m["Mp"] @ np.ones(self.spaces.n_p)
         self.p_weight /= self.p_weight.sum()
         self.S = _petsc_matrix(S)
-        self.ksp = self._make_ksp()
         self.x, self.b = self.S.createVecs()
+        self.fast = None
+        if prm.solver == "fast":
+            B_full = (pressure_reduction(self.spaces, pin=False).T @ m["B"] @ red.K_u).tocsr()
+            self.fast = FastSaddle(A_r, B_full, self.spaces.grid.nx, self.spaces.grid.ny)
+        else:
+            self.ksp = self._make_ksp()
 
     def _make_ksp(self) -> PETSc.KSP:
         ksp = PETSc.KSP().create(PETSc.COMM_SELF)
@@ -214,6 +224,8 @@ class StokesSolver:
     def back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
                         ) -> np.ndarray:
         """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
+        if self.fast is not None:
+            return self.fast.solve(rhs_u, rhs_p)
         b = self.b.getArray()
         b[: self.n_ur] = rhs_u
         b[self.n_ur:] = rhs_p

@@ -1,0 +1,113 @@
+"""The structured fast solver (fem_rbc.flow.fast, ``flow.solver: fast``) against sparse LU.
+
+The algebra (Fourier blocks of a block-circulant matrix, block LU in y) is checked on random
+matrices against SuperLU; the channel operators against MUMPS on the same reduced systems, for
+both elements, stationary and non-stationary Stokes and the pressure projection of the Lie
+splitting (mu = 0).  Both are direct solves: their difference is round-off, cond(S) eps, about
+1e-13 on these meshes; 1e-10 (the issue's figure) leaves three orders for other meshes and
+fails on any error of the transform, the block LU or the pressure pin, which are O(1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from mpi4py import MPI
+
+from fem_rbc.analysis import theory
+from fem_rbc.flow.fast import CirculantBanded
+from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from tests.conftest import cached_spaces
+
+COMM = MPI.COMM_WORLD
+MU = 1.2
+
+
+def _circulant(n_col: int, m: int, band: int, seed: int) -> sp.csr_matrix:
+    """A random non-symmetric block-circulant matrix, blocks C_-1, C_0, C_1 banded in y, with
+    a dominant diagonal (so it is safely invertible) and unknowns numbered column-major."""
+    rng = np.random.default_rng(seed)
+    blocks = {}
+    for s in (-1, 0, 1):
+        C = rng.standard_normal((m, m))
+        C[np.abs(np.subtract.outer(np.arange(m), np.arange(m))) > band] = 0.0
+        blocks[s] = C
+    blocks[0] += 4 * (2 * band + 1) * np.eye(m)
+    S = sp.lil_matrix((n_col * m, n_col * m))
+    for I in range(n_col):
+        for s, C in blocks.items():
+            J = (I + s) % n_col
+            S[I * m:(I + 1) * m, J * m:(J + 1) * m] += C
+    return S.tocsr()
+
+
+@pytest.mark.parametrize("n_col", [3, 6, 7])
+def test_circulant_solve_matches_sparse_lu(n_col):
+    """Odd and even column counts (n_col / 2 is its own conjugate only when n_col is even),
+    one and two right-hand sides, a key order that is not the numbering."""
+    m, band = 11, 3
+    S = _circulant(n_col, m, band, seed=n_col)
+    u = np.arange(n_col * m)
+    column, key = u // m, 10 * (u % m)
+    solver = CirculantBanded(S, column, key, n_col)
+    assert (solver.kl, solver.ku) == (band, band)
+    rhs = np.random.default_rng(1).standard_normal((n_col * m, 2))
+    x = solver.solve(rhs)
+    ref = spla.splu(S.tocsc()).solve(rhs)
+    assert np.abs(x - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(solver.solve(rhs[:, 0]) - ref[:, 0]).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_circulant_refuses_a_matrix_that_is_not_shift_invariant():
+    """One entry off by 1e-6 (relative) is not round-off: the solver must refuse it."""
+    n_col, m = 5, 6
+    S = _circulant(n_col, m, 2, seed=3).tolil()
+    S[2 * m + 1, 2 * m + 1] *= 1 + 1e-6
+    u = np.arange(n_col * m)
+    with pytest.raises(ValueError, match="not invariant under the column shift"):
+        CirculantBanded(S.tocsr(), u // m, u % m, n_col)
+
+
+def _pair(element: str, **params) -> tuple[StokesSolver, StokesSolver]:
+    sp_ = cached_spaces(10.0, 5.0, 16, element)
+    return tuple(StokesSolver(sp_, StokesParams(solver=name, **params))
+                 for name in ("fast", "mumps"))
+
+
+CASES = {  # name: StokesParams of the operator, drive included
+    "stokes": {"mu": MU, "u_bottom": -0.5, "u_top": 0.5,
+               "body_force": (theory.poiseuille_force_for_umax(0.018, 5.0, MU), 0.0)},
+    "unsteady": {"mu": MU, "alpha": 1, "dt": 0.01, "u_top": 0.5},
+    "projection": {"mu": 0.0, "alpha": 1, "dt": 0.01},  # the Lie splitting's (2.29)
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("element", ["taylor_hood", "p1_iso_p2"])
+def test_fast_matches_mumps(element, case):
+    """solve(load, u_prev) of both solvers: walls, body force, a random load and mass term."""
+    fast, mumps = _pair(element, **CASES[case])
+    rng = np.random.default_rng(7)
+    load = 1e-3 * rng.standard_normal(fast.spaces.n_u)
+    u_prev = rng.standard_normal(fast.spaces.n_u)
+    (u_f, p_f), (u_m, p_m) = fast.solve(load, u_prev), mumps.solve(load, u_prev)
+    assert np.abs(u_f - u_m).max() <= 1e-10 * np.abs(u_m).max()
+    assert np.abs(p_f - p_m).max() <= 1e-10 * np.abs(p_m).max()
+
+
+@pytest.mark.parametrize("element", ["taylor_hood", "p1_iso_p2"])
+def test_fast_back_substitution_of_any_right_hand_side(element):
+    """The pinned system for an arbitrary (rhs_u, rhs_p): the pressure part need not be
+    compatible (a Krylov method's preconditioner sees residuals), which the pin must absorb."""
+    fast, mumps = _pair(element, **CASES["unsteady"])
+    diff = None
+    if COMM.rank == 0:
+        rng = np.random.default_rng(3)
+        rhs_u, rhs_p = rng.standard_normal(fast.n_ur), rng.standard_normal(fast.n_pr)
+        x_f = fast.back_substitute(rhs_u, rhs_p).copy()
+        x_m = mumps.back_substitute(rhs_u, rhs_p).copy()
+        diff = np.abs(x_f - x_m).max() / np.abs(x_m).max()
+    diff = COMM.bcast(diff, root=0)
+    assert diff <= 1e-10
