@@ -8,6 +8,12 @@
    at lambda = 5 (constant_lhs, the faster scheme: see 1) over the same at lambda = 1, both run
    in this process one after the other, at the demo's dt (5 us) and at 20 us (end time 40 ms:
    lambda = 5 needs about twice the strain to settle).
+3. ``accuracy`` (``--accuracy``): time to accuracy.  Both lambdas at dt = 2.5, 5, 10, 20 us; the
+   steady angle converges at first order in dt (checked: the ratio of successive differences is
+   reported), so theta* = 2 theta(2.5) - theta(5) (Richardson) is each lambda's reference and
+   |theta(dt) - theta*| its error.  For a tolerance (0.1 deg, the steady criterion's own
+   resolution, and 0.05 deg) the cost of each lambda is the wall time of the largest measured dt
+   within it; the line reports those and their ratio.
 
     python benchmarks/viscosity.py >> benchmarks/results/viscosity.jsonl
 """
@@ -21,6 +27,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from particles import BASE, interleaved, meta  # noqa: E402
@@ -66,12 +74,41 @@ def steady(lam: float, dt_ms: float = 5e-3) -> dict:
             "steady_angle_deg": r.summary.get("steady_angle_deg")}
 
 
+DTS_MS = (2.5e-3, 5e-3, 1e-2, 2e-2)
+
+
+def time_to_accuracy(m: dict, tolerances=(0.1, 0.05)) -> None:
+    runs = {lam: [steady(lam, dt) for dt in DTS_MS] for lam in (1.0, 5.0)}
+    cost = {}
+    for lam, rs in runs.items():
+        theta = np.array([r["steady_angle_deg"] for r in rs])
+        ref = 2 * theta[0] - theta[1]
+        diffs = np.diff(theta)
+        err = np.abs(theta - ref)
+        cost[lam] = {tol: next((r["wall_s"] for r, e in zip(rs[::-1], err[::-1]) if e <= tol),
+                               None) for tol in tolerances}
+        print(json.dumps({**m, "bench": "accuracy", "lambda": lam, "dt_ms": list(DTS_MS),
+                          "angle_deg": theta.tolist(), "reference_deg": ref,
+                          "error_deg": err.tolist(), "order_ratios": (diffs[1:] / diffs[:-1])
+                          .tolist(), "wall_s": [r["wall_s"] for r in rs],
+                          "steps": [r["steps"] for r in rs]}), flush=True)
+    for tol in tolerances:
+        one, five = cost[1.0][tol], cost[5.0][tol]
+        print(json.dumps({**m, "bench": "time_to_accuracy", "tolerance_deg": tol,
+                          "lambda1_wall_s": one, "lambda5_wall_s": five,
+                          "ratio": five / one if one and five else None}), flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--skip-steady", action="store_true")
+    ap.add_argument("--accuracy", action="store_true", help="only the time-to-accuracy study")
     args = ap.parse_args()
     m = meta()
+    if args.accuracy:
+        time_to_accuracy(m)
+        return
     for row in step_costs(args.steps):
         print(json.dumps({**m, **row}), flush=True)
     if not args.skip_steady:

@@ -183,14 +183,24 @@ class RepulsionConfig:
                          "membranes and walls")
 
 
+#: the large-step couplings: the membrane's stiff forces taken implicitly (no explicit limit)
+IMPLICIT_SCHEMES = ("implicit", "krylov")
+
+
 @dataclass(frozen=True)
 class IBConfig:
     kernel: str = _f("peskin4", "discrete delta (eq. 2.23 = peskin4), or fe: spread with the "
                      "velocity basis functions at X and interpolate u_h(X)",
                      choices=("peskin4", "roma3", "cosine4", "hat2", "fe"))
     scheme: str = _f("euler", "position update: euler (eq. 2.25, explicit), midpoint (explicit, "
-                     "2nd order; stationary Stokes only) or implicit (linearly implicit forces)",
-                     choices=("euler", "midpoint", "implicit"))
+                     "2nd order; stationary Stokes only), implicit (linearly implicit forces, "
+                     "dense mobility) or krylov (the same step by GMRES on flow solves: cost "
+                     "linear in the cells; no particles)",
+                     choices=("euler", "midpoint", *IMPLICIT_SCHEMES))
+    krylov_rtol: float = _f(1e-8, "ib.scheme krylov: GMRES tolerance relative to the step's "
+                            "right-hand side", 1e-14, 1e-2)
+    krylov_refresh: int = _f(1, "ib.scheme krylov: steps between gathers of each cell's "
+                             "self-mobility for the preconditioner", 1, 10**6)
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
         est = explicit_dt_for_case(cfg)
         info["stability"] = {"scheme": cfg.ib.scheme, "explicit_max_dt_us": est,
                              "dt_us": ph.dt, "dt_over_explicit_limit": ph.dt / est,
-                             "binding": cfg.ib.scheme != "implicit",
+                             "binding": cfg.ib.scheme not in cfgmod.IMPLICIT_SCHEMES,
                              "steps_per_unit_strain": (1 / ph.shear_rate / ph.dt)
                              if ph.shear_rate else None}
     if cfg.fluid.viscosity_ratio != 1.0:

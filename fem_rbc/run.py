@@ -30,7 +30,7 @@ from fem_rbc.bodies import BodySet
 from fem_rbc.bodies.interactions import Morse
 from fem_rbc.bodies.membrane import SpringMembrane
 from fem_rbc.bodies.repulsion import Repulsion
-from fem_rbc.coupling import COUPLINGS
+from fem_rbc.coupling import COUPLINGS, coupling_options
 from fem_rbc.coupling.transfer import Transfer
 from fem_rbc.flow.factory import build_flow_model
 from fem_rbc.flow.model import FlowState
@@ -96,7 +96,7 @@ def build(cfg: cfgmod.CaseConfig, ph: scene.Physics, cells0, comm: MPI.Comm,
     if bodies is not None:
         transfer = Transfer(flow, cfg.ib.kernel, timer)
         scheme = cfg.ib.scheme
-    coupling = COUPLINGS[scheme](flow, transfer, timer)
+    coupling = COUPLINGS[scheme](flow, transfer, timer, **coupling_options(cfg, scheme))
     return Built(flow, coupling, bodies, guards, setup_s)
 
 
@@ -232,7 +232,7 @@ class Loop:
 
     def advice(self) -> str:
         ph = self.ph
-        if self.cfg.ib.scheme == "implicit":
+        if self.cfg.ib.scheme in cfgmod.IMPLICIT_SCHEMES:
             return (f"dt = {ph.dt:.3g} us moves the membrane by {ph.dt * ph.shear_rate:.3g} "
                     "strain per step; reduce time.dt_ms")
         return (f"dt = {ph.dt:.3g} us is above the explicit coupling's linear limit "

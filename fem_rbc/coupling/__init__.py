@@ -11,9 +11,19 @@ from __future__ import annotations
 from fem_rbc.config import ConfigError
 from fem_rbc.coupling.explicit import ExplicitEuler, FlowOnly, Midpoint
 from fem_rbc.coupling.implicit import GreensImplicit
+from fem_rbc.coupling.krylov import KrylovImplicit
 from fem_rbc.flow.model import MODEL_TRAITS, case_traits
 
-COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, FlowOnly)}
+COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, KrylovImplicit,
+                                 FlowOnly)}
+
+#: ib.scheme -> the coupling's keyword options from the case's ``ib`` section
+OPTIONS = {"krylov": lambda ib: {"rtol": ib.krylov_rtol, "refresh": ib.krylov_refresh}}
+
+
+def coupling_options(cfg, scheme: str) -> dict:
+    """The keyword options of coupling ``scheme`` for case ``cfg`` (none for most)."""
+    return OPTIONS[scheme](cfg.ib) if scheme in OPTIONS else {}
 
 
 def check_compatible(scheme: str, model: str, viscosity_ratio: float = 1.0,
@@ -35,5 +45,5 @@ def check_compatible(scheme: str, model: str, viscosity_ratio: float = 1.0,
                       f"{', '.join(ok)}, or ib.scheme euler")
 
 
-__all__ = ["COUPLINGS", "ExplicitEuler", "FlowOnly", "GreensImplicit", "Midpoint",
-           "check_compatible"]
+__all__ = ["COUPLINGS", "ExplicitEuler", "FlowOnly", "GreensImplicit", "KrylovImplicit",
+           "Midpoint", "check_compatible", "coupling_options"]
