@@ -13,6 +13,7 @@ import io
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from fem_rbc import config as cfgmod
 from fem_rbc import units
@@ -105,22 +106,27 @@ def test_krylov_equals_dense_in_non_stationary_models(model, comm_tmp):
         res = run_case(cfgmod.from_dict(data), comm_tmp / scheme, "overwrite",
                        stream=io.StringIO())
         assert res.status == "finished", res.message
+        MPI.COMM_WORLD.Barrier()  # rank 0 writes the checkpoint
         X[scheme] = load_checkpoint(comm_tmp / scheme / "checkpoint.npz")["X"]
     assert np.abs(X["krylov"] - X["implicit"]).max() < 1e-8
 
 
 def test_krylov_step_limit_is_the_dense_schemes(comm_tmp):
-    """The same equations have the same edge: a guard stops the demo-grid cell at 640 us
-    (0.32 strain per step) with either scheme, at the same step."""
-    steps = {}
-    for scheme in ("implicit", "krylov"):
-        data = copy.deepcopy(CASE)
-        data.update(channel={"length_um": 28.0, "height_um": 14.0, "points_per_10um": 40},
-                    cells=[{"s_star": 0.7, "center_um": [14.0, 7.0], "angle_deg": 30.0}],
-                    time={"dt_ms": 0.64, "end_time_ms": 30.0, "output_every": 5})
-        data["ib"] = {"scheme": scheme}
-        res = run_case(cfgmod.from_dict(data), comm_tmp / scheme, "overwrite",
-                       stream=io.StringIO())
-        assert res.status == "unstable" and "reduce time.dt_ms" in res.message
-        steps[scheme] = int(res.message.split("step ")[1].split(",")[0])
-    assert steps["krylov"] == steps["implicit"]
+    """The same equations have the same edge.  The demo-grid cell runs 30 ms at 240 us with
+    either scheme.  At 640 us (0.32 strain per step) a guard stops both before 30 ms (measured:
+    at step 19-38 of 46, as round-off goes: serial or 2 ranks, either scheme).  In between lies a band where a slow mode
+    trips a guard or not: at 320 us the dense scheme runs 30 ms and krylov stops at step 85,
+    its GMRES residual (1e-8) being a larger seed than a direct solve's round-off."""
+    for dt_ms, unstable in ((0.24, False), (0.64, True)):
+        for scheme in ("implicit", "krylov"):
+            data = copy.deepcopy(CASE)
+            data.update(channel={"length_um": 28.0, "height_um": 14.0, "points_per_10um": 40},
+                        cells=[{"s_star": 0.7, "center_um": [14.0, 7.0], "angle_deg": 30.0}],
+                        time={"dt_ms": dt_ms, "end_time_ms": 30.0, "output_every": 5})
+            data["ib"] = {"scheme": scheme}
+            res = run_case(cfgmod.from_dict(data), comm_tmp / f"{scheme}{dt_ms}", "overwrite",
+                           stream=io.StringIO())
+            if not unstable:
+                assert res.status == "finished", (scheme, res.message)
+                continue
+            assert res.status == "unstable" and "reduce time.dt_ms" in res.message
