@@ -14,8 +14,10 @@ A sweep file names a base case and the ``--set`` values to run it with:
 
 Every case gets its own results folder ``out/NAME``; ``out/sweep.csv`` has one row per case
 (its parameters, status, message, steps, strain, wall time and the columns).  A sweep is
-resumable: finished cases are skipped, interrupted ones resumed from their checkpoint, unstable
-ones listed with their message (and not re-run).  One progress line per finished case.
+resumable: finished cases are skipped, interrupted ones resumed from their checkpoint (as are
+finished ones whose end time has since grown), unstable ones listed with their message (and not
+re-run).  One progress line per finished case.  The study scripts of postprocess/ build their
+Sweep in Python (each case may have its own base case file) and run it with ``run_sweep``.
 
 On one machine ``--jobs N`` runs N cases at once, each as its own ``fem-rbc run`` process (its
 log in ``out/logs``).  Under MPI (``mpirun -n K fem-rbc sweep ...``) the ranks share the cases
@@ -48,9 +50,13 @@ ROW = ("name", "status", "message", "steps", "strain", "wall_time_s", "time_per_
 
 @dataclass(frozen=True)
 class SweepCase:
+    """One case: its folder name, its --set values, the parameters for the table, and its own
+    base case file (None: the sweep's)."""
+
     name: str
     sets: tuple[str, ...]
     params: dict
+    base: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -59,6 +65,10 @@ class Sweep:
     out: Path
     cases: tuple[SweepCase, ...]
     columns: tuple[str, ...] = ()
+    overwrite: bool = False  # run every case afresh (its folder is fem_rbc's own run folder)
+
+    def base_of(self, case: SweepCase) -> Path:
+        return case.base or self.base
 
 
 def _slug(params: dict) -> str:
@@ -117,28 +127,38 @@ def load_sweep(path: str | Path) -> Sweep:
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup:
         raise ConfigError(f"cases: two cases are named {dup!r}; names must differ")
-    for c in cases:
-        try:
-            cfgmod.load(base, list(c.sets))
-        except ConfigError as exc:
-            raise ConfigError(f"case {c.name}: {exc}") from None
+    check_cases(base, cases)
     out = Path(data.get("out") or Path("results") / path.stem)
     return Sweep(base, out, tuple(cases), tuple(data.get("columns") or ()))
 
 
+def check_cases(base: Path, cases: list[SweepCase]) -> None:
+    """Every case's configuration, before anything runs (ConfigError naming the case)."""
+    for c in cases:
+        try:
+            cfgmod.load(c.base or base, list(c.sets))
+        except ConfigError as exc:
+            raise ConfigError(f"case {c.name}: {exc}") from None
+
+
 def plan(case: SweepCase, sweep: Sweep) -> str | None:
-    """--overwrite, --resume, or None (finished or unstable: nothing to do)."""
+    """--overwrite, --resume, or None (nothing to do: steady, unstable, or finished at the
+    case's end time; a run finished short of a later end time is resumed to it)."""
     folder = sweep.out / case.name
     s = read_summary(folder)
+    if sweep.overwrite:
+        return "--overwrite"
+    resumable = (folder / "checkpoint.npz").exists()
+    if s is not None and s.get("status") == "finished" and resumable:
+        end_us = cfgmod.load(sweep.base_of(case), list(case.sets)).time.end_time_ms * 1e3
+        return "--resume" if s.get("t_us", 0.0) < end_us * (1 - 1e-9) else None
     if s is not None and s.get("status") in ("finished", "steady", "unstable"):
         return None
-    if (folder / "checkpoint.npz").exists():
-        return "--resume"
-    return "--overwrite"
+    return "--resume" if resumable else "--overwrite"
 
 
 def command(case: SweepCase, sweep: Sweep, mode: str) -> list[str]:
-    cmd = [sys.executable, "-m", "fem_rbc", "run", str(sweep.base), "--out",
+    cmd = [sys.executable, "-m", "fem_rbc", "run", str(sweep.base_of(case)), "--out",
            str(sweep.out / case.name), mode]
     return cmd + [a for s in case.sets for a in ("--set", s)]
 
@@ -164,7 +184,7 @@ def run_in_process(case: SweepCase, sweep: Sweep) -> dict:
 
     mode = plan(case, sweep)
     if mode is not None:
-        cfg = cfgmod.load(sweep.base, list(case.sets))
+        cfg = cfgmod.load(sweep.base_of(case), list(case.sets))
         log = io.StringIO()
         try:
             run_case(cfg, sweep.out / case.name, mode[2:], comm=MPI.COMM_SELF, stream=log)

@@ -1,20 +1,20 @@
 """Steady tank-treading angle against s* for two confinements (§3.1, Fig. 3.4), PNG + CSV.
 
-    python postprocess/shear_sweep.py --out results/shear_sweep [--shear-rate 500] [--quick]
+    python postprocess/shear_sweep.py --out results/shear_sweep [--length 28 --ppu 40] [--jobs 2]
 
 Each (s*, confinement) runs cases/shear_tanktreading.yaml with overrides (channel height
 14 um -> R0/w = 0.4, 7 um -> 0.8; s*; --length, --ppu) until the angle is steady, then
 the angles are drawn
 against s* with the 2D Keller-Skalak ellipse of equal reduced area (fem_rbc.analysis.theory).
-Results are re-plotted from the CSV without re-running (--plot-only).
+The runs are one fem_rbc sweep (fem_rbc.sweep: ``--jobs N`` at a time, or over MPI ranks under
+``mpirun -n K``; finished runs are skipped, interrupted ones resumed; OUT/sweep.csv).  Results
+are re-plotted from the CSV without re-running (--plot-only).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -23,23 +23,33 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from fem_rbc.io.run_folder import read_summary  # noqa: E402
+from fem_rbc.sweep import Sweep, SweepCase, check_cases, run_sweep  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "cases" / "shear_tanktreading.yaml"
 S_STARS = (0.481, 0.6, 0.7, 0.8, 0.9, 1.0)
 HEIGHTS = {0.4: 14.0, 0.8: 7.0}
 
 
-def run_one(out: Path, s: float, conf: float, extra: list[str], length: float = 112.0,
-            ppu: int = 80) -> dict:
+def case_of(s: float, conf: float, length: float, common: tuple[str, ...]) -> SweepCase:
+    """The run of one (s*, confinement): the cell in the middle of its channel."""
     H = HEIGHTS[conf]
-    folder = out / f"s{s:g}_c{conf:g}"
-    sets = [f"channel.height_um={H}", f"cells=[{{s_star: {s}, center_um: [{length / 2}, {H / 2}], "
-            f"angle_deg: 30.0}}]", f"channel.length_um={length}",
-            f"channel.points_per_10um={ppu}"] + extra
-    cmd = [sys.executable, "-m", "fem_rbc", "run", str(ROOT / "cases/shear_tanktreading.yaml"),
-           "--out", str(folder), "--overwrite"] + [a for x in sets for a in ("--set", x)]
-    subprocess.run(cmd, check=False)
-    summary = json.loads((folder / "summary.json").read_text())
-    return {"s_star": s, "confinement": conf, "steady": summary.get("steady"),
+    cell = f"cells=[{{s_star: {s}, center_um: [{length / 2}, {H / 2}], angle_deg: 30.0}}]"
+    return SweepCase(f"s{s:g}_c{conf:g}", (*common, f"channel.height_um={H}", cell),
+                     {"s_star": s, "confinement": conf})
+
+
+def sweep_of(out: Path, confinements, extra: list[str], length: float, ppu: int) -> Sweep:
+    """Every (s*, confinement) as one sweep of the shipped case."""
+    common = (f"channel.length_um={length}", f"channel.points_per_10um={ppu}", *extra)
+    cases = [case_of(s, conf, length, common) for conf in confinements for s in S_STARS]
+    check_cases(CASE, cases)
+    return Sweep(CASE, out, tuple(cases))
+
+
+def row(case: SweepCase, summary: dict) -> dict:
+    return {**case.params, "steady": summary.get("steady"),
             "angle_deg": summary.get("steady_angle_deg") or summary.get("final_angle_deg"),
             "strain": summary.get("strain"), "wall_time_s": summary.get("wall_time_s"),
             "Ca": summary["groups"]["Ca"], "area_drift": summary.get("area_drift")}
@@ -70,19 +80,19 @@ def main(argv=None) -> int:
     ap.add_argument("--length", type=float, default=112.0, help="channel length [um]")
     ap.add_argument("--ppu", type=int, default=80, help="grid points per 10 um")
     ap.add_argument("--confinement", type=float, nargs="+", default=list(HEIGHTS))
+    ap.add_argument("--jobs", type=int, default=1, help="runs at once")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = out / "steady_angles.csv"
     if not args.plot_only:
-        rows = []
-        for conf in args.confinement:
-            for s in S_STARS:
-                rows.append(run_one(out, s, conf, args.set, args.length, args.ppu))
-                with table.open("w", newline="") as fh:
-                    w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-                    w.writeheader()
-                    w.writerows(rows)
+        sweep = sweep_of(out, args.confinement, args.set, args.length, args.ppu)
+        run_sweep(sweep, args.jobs)
+        rows = [row(c, s) for c in sweep.cases if (s := read_summary(out / c.name))]
+        with table.open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
     with table.open() as fh:
         rows = [{k: (float(v) if k not in ("steady",) and v not in ("", "None") else v)
                  for k, v in r.items()} for r in csv.DictReader(fh)]

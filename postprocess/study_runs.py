@@ -1,7 +1,8 @@
 """Shared by the Navier-Stokes vs Stokes Poiseuille studies (poiseuille_ns_study.py, §3.2, and
 poiseuille_snaking_study.py, §3.3): time step from the wall strain per step, launching runs
 (``python -m fem_rbc run CASE --set ...``, several at once, resumed where a checkpoint exists),
-reading a run folder back, command-line options, CSV writing.
+reading a run folder back, command-line options, CSV writing.  The runs go through the engine of
+``fem-rbc sweep`` (fem_rbc.sweep), so a study resumes, skips and lists exactly as a sweep does.
 
 The wall shear rate of the cell-free Poiseuille flow is G = 4 u_max / H; a step of ``sps`` units
 of wall strain is dt = sps / G and a run of W units is round(W / sps) steps.  With dt = sps / G
@@ -15,11 +16,6 @@ from __future__ import annotations
 import argparse
 import csv
 import fnmatch
-import os
-import shlex
-import subprocess
-import sys
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +24,8 @@ import numpy as np
 from fem_rbc import units
 from fem_rbc.analysis.plots import read_table
 from fem_rbc.io.run_folder import read_summary
+from fem_rbc.sweep import Sweep, SweepCase, check_cases, run_sweep
+from fem_rbc.sweep import dry_run as sweep_dry_run
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 10.0  # channel height [um]
@@ -80,66 +78,48 @@ def select(runs: dict[str, Run], patterns: list[str] | None, default: list[str])
     return chosen
 
 
-def command(run: Run, out: Path, mode: str) -> list[str]:
-    """The fem_rbc command line of one run (mode: --overwrite or --resume)."""
-    cmd = [sys.executable, "-m", "fem_rbc", "run", str(run.case), "--out", str(run.folder(out)),
-           mode]
-    return cmd + [a for x in run.sets for a in ("--set", x)]
+def dt_conflict(run: Run, out: Path) -> str | None:
+    """Why an unfinished run in ``out`` cannot be resumed at this run's dt (another
+    --strain-per-step), or None."""
+    s = read_summary(run.folder(out))
+    if s is None or s.get("status") in ("steady", "unstable"):
+        return None
+    dt_set = next((x for x in run.sets if x.startswith("time.dt_ms=")), None)
+    if dt_set is None:
+        return None
+    dt_now = float(dt_set.split("=")[1])
+    dt_then = s.get("dt_us", 0.0) * 1e-3
+    if abs(dt_then / dt_now - 1) > 1e-6:
+        return (f"{run.name}: the run in {run.folder(out)} has dt = {dt_then:.6g} ms, not "
+                f"{dt_now:.6g} ms (another --strain-per-step); --force reruns it")
+    return None
 
 
-def launch(run: Run, out: Path, wall_strain_end_ms: float, force: bool,
-           dry_run: bool = False) -> str:
-    """Run one configuration as a subprocess, stdout and stderr to out/logs/NAME.log.
-
-    A folder that already holds a finished run of at least this length is left alone (unless
-    ``force``); one with a checkpoint (a shorter or interrupted run) is resumed to the new end
-    time, so a longer --wall-strain extends the runs; anything else starts afresh.
-    """
-    folder = run.folder(out)
-    s = read_summary(folder)
-    mode = "--overwrite"
-    if s is not None and not force:
-        done_ms = s.get("t_us", 0.0) * 1e-3
-        done = s.get("status") == "steady" or (
-            s.get("status") == "finished" and done_ms >= wall_strain_end_ms * (1 - 1e-9))
-        if done:
-            return f"{run.name}: already done to {done_ms:.4g} ms (skipped; --force reruns)"
-        if s.get("status") == "unstable":
-            return f"{run.name}: unstable before ({s.get('message', '')[:80]}); --force reruns"
-        if (folder / "checkpoint.npz").exists():
-            mode = "--resume"
-            dt_now = float(next(x for x in run.sets if x.startswith("time.dt_ms=")).split("=")[1])
-            dt_then = s.get("dt_us", 0.0) * 1e-3
-            if abs(dt_then / dt_now - 1) > 1e-6:
-                return (f"{run.name}: the run in {folder} has dt = {dt_then:.6g} ms, not "
-                        f"{dt_now:.6g} ms (another --strain-per-step); --force reruns it")
-    cmd = command(run, out, mode)
-    if dry_run:
-        return " ".join(shlex.quote(c) for c in cmd)
-    logs = out / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, OMP_NUM_THREADS="1",
-               PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
-    with (logs / f"{run.name}.log").open("a") as log:
-        log.write("$ " + " ".join(cmd) + "\n")
-        log.flush()
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT).returncode
-    s = read_summary(folder) or {}
-    return (f"{run.name}: rc {rc}, {s.get('status')}, {s.get('steps')} steps, "
-            f"{s.get('wall_time_s', 0):.0f} s ({mode[2:]})")
-
-
-def end_ms(run: Run) -> float:
-    return float(next(x for x in run.sets if x.startswith("time.end_time_ms=")).split("=")[1])
+def study_sweep(runs: list[Run], out: Path, force: bool) -> Sweep:
+    """The runs as one fem_rbc sweep (fem_rbc.sweep): each its own case file and --set
+    values, Navier-Stokes (the long ones) first; ``force``: every run afresh."""
+    order = sorted(runs, key=lambda r: r.params.get("model") != "ns")
+    cases = [SweepCase(r.name, tuple(r.sets), r.params, base=r.case) for r in order]
+    check_cases(order[0].case, cases)
+    return Sweep(order[0].case, out, tuple(cases), overwrite=force)
 
 
 def launch_all(runs: list[Run], out: Path, jobs: int, force: bool, dry_run: bool = False) -> None:
-    """The runs, ``jobs`` at a time, Navier-Stokes (the long ones) first; ``dry_run``: print
+    """The runs through ``fem-rbc sweep``'s engine, ``jobs`` at a time (or over MPI ranks
+    under mpirun): finished runs are skipped, shorter or interrupted ones resumed to the new
+    end time (a longer --wall-strain extends them), unstable ones listed; ``dry_run``: print
     their command lines only."""
-    order = sorted(runs, key=lambda r: r.params.get("model") != "ns")
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        for msg in pool.map(lambda r: launch(r, out, end_ms(r), force, dry_run), order):
+    if not force:
+        for msg in filter(None, (dt_conflict(r, out) for r in runs)):
             print(msg, flush=True)
+        runs = [r for r in runs if dt_conflict(r, out) is None]
+    if not runs:
+        return
+    sweep = study_sweep(runs, out, force)
+    if dry_run:
+        sweep_dry_run(sweep)
+    else:
+        run_sweep(sweep, jobs)
 
 
 @dataclass

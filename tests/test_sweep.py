@@ -4,6 +4,7 @@ cases, listing unstable ones, bad sweep files."""
 from __future__ import annotations
 
 import csv
+import io
 import os
 import subprocess
 import sys
@@ -12,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from fem_rbc.config import ConfigError
+from fem_rbc.io.run_folder import read_summary
 from fem_rbc.sweep import load_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -99,6 +101,29 @@ def test_sweep_runs_tabulates_skips_and_lists_the_unstable(tmp_path):
     assert len([ln for ln in r.stdout.splitlines() if ln.startswith("[")]) == 3
     r2 = subprocess.run(args + ["--dry-run"], capture_output=True, text=True, timeout=120)
     assert r2.returncode == 0 and r2.stdout.count("done (skipped)") == 3
+
+
+def test_a_later_end_time_resumes_finished_cases(tmp_path):
+    """A study extends its runs by raising the end time: a finished case is skipped at the same
+    end time and resumed from its final checkpoint at a later one (10 more steps, not 20 from
+    scratch); each case may name its own base file (the study scripts do)."""
+    from fem_rbc.sweep import Sweep, SweepCase, plan, run_sweep
+
+    base = ROOT / "cases" / "demo_shear.yaml"
+
+    def sweep(end_ms: float) -> Sweep:
+        case = SweepCase("a", (*SMALL, f"time.end_time_ms={end_ms}"), {}, base=base)
+        return Sweep(ROOT / "cases" / "couette_flow.yaml", tmp_path / "out", (case,))
+
+    rows = run_sweep(sweep(0.05), jobs=1, stream=io.StringIO())
+    assert rows[0]["status"] == "finished" and rows[0]["steps"] == 10
+    assert plan(sweep(0.05).cases[0], sweep(0.05)) is None
+    assert plan(sweep(0.1).cases[0], sweep(0.1)) == "--resume"
+    rows = run_sweep(sweep(0.1), jobs=1, stream=io.StringIO())
+    assert rows[0]["status"] == "finished" and rows[0]["steps"] == 20
+    log = (tmp_path / "out" / "logs" / "a.log").read_text()
+    assert log.count("resuming from step 10") == 1 and log.count("fem_rbc: case") == 2
+    assert read_summary(tmp_path / "out" / "a")["t_us"] == pytest.approx(100.0)
 
 
 def test_sweep_under_mpi_shares_the_cases(tmp_path):

@@ -114,9 +114,10 @@ def test_krylov_equals_dense_in_non_stationary_models(model, comm_tmp):
 def test_krylov_step_limit_is_the_dense_schemes(comm_tmp):
     """The same equations have the same edge.  The demo-grid cell runs 30 ms at 240 us with
     either scheme.  At 640 us (0.32 strain per step) a guard stops both before 30 ms (measured:
-    at step 19-38 of 46, as round-off goes: serial or 2 ranks, either scheme).  In between lies a band where a slow mode
-    trips a guard or not: at 320 us the dense scheme runs 30 ms and krylov stops at step 85,
-    its GMRES residual (1e-8) being a larger seed than a direct solve's round-off."""
+    at step 19-38 of 46, as round-off goes: serial or 2 ranks, either scheme).  In between
+    lies a band where a slow mode trips a guard or not: at 320 us the dense scheme runs 30 ms
+    and krylov stops at step 85, its GMRES residual (1e-8) being a larger seed than a direct
+    solve's round-off."""
     for dt_ms, unstable in ((0.24, False), (0.64, True)):
         for scheme in ("implicit", "krylov"):
             data = copy.deepcopy(CASE)
