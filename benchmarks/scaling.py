@@ -11,6 +11,9 @@ explicit Euler, and their growth with the number of cells.
    cells: 10 ... 160 um), ``implicit`` and ``krylov`` at 3.125 us: seconds per step and per unit
    wall strain, GMRES iterations, peak memory of the process so far.
 
+3. ``dt`` (``--dt-study``): speed against accuracy of ``krylov`` in the eight-cell scene: 2 ms
+   at dt = 1.5625 ... 12.5 us, each cell's centroid at the end against the finest run's.
+
     python benchmarks/scaling.py | tee benchmarks/results/scaling.jsonl
 """
 
@@ -92,13 +95,49 @@ def cell_costs(counts: tuple[int, ...], rounds: int) -> list[dict]:
     return out
 
 
+def dt_study(dts_us=(1.5625, 3.125, 6.25, 12.5), end_ms: float = 2.0) -> list[dict]:
+    import io
+    import tempfile
+    import time
+
+    import numpy as np
+
+    from fem_rbc.io.checkpoint import load_checkpoint
+    from fem_rbc.run import run_case
+
+    runs = {}
+    for dt in dts_us:
+        data = scene(8, "krylov", dt * 1e-3)
+        data["time"] = {"dt_ms": dt * 1e-3, "end_time_ms": end_ms, "output_every": 100}
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            res = run_case(cfgmod.from_dict(data), Path(tmp) / "r", "overwrite",
+                           stream=io.StringIO())
+            wall = time.perf_counter() - t0
+            X = load_checkpoint(Path(tmp) / "r" / "checkpoint.npz")["X"]
+        runs[dt] = (res, wall, X.mean(axis=1) if res.status == "finished" else None)
+    ref = runs[min(dts_us)][2]
+    out = []
+    for dt, (res, wall, c) in runs.items():
+        out.append({"bench": "dt", "scheme": "krylov", "cells": 8, "grid": "80x10/64",
+                    "dt_us": dt, "end_ms": end_ms, "status": res.status, "wall_s": wall,
+                    "steps": res.summary.get("steps"),
+                    "max_centroid_dev_um": None if c is None else float(np.abs(c - ref).max())})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--cells", type=int, nargs="*", default=[1, 2, 4, 8, 16])
     ap.add_argument("--skip-scene", action="store_true")
+    ap.add_argument("--dt-study", action="store_true", help="only the dt study (3.)")
     args = ap.parse_args()
     m = meta()
+    if args.dt_study:
+        for row in dt_study():
+            print(json.dumps({**m, **row}), flush=True)
+        return
     rows = [] if args.skip_scene else scene_costs(args.rounds)
     for row in rows:
         print(json.dumps({**m, **row}), flush=True)
