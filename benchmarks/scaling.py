@@ -11,7 +11,9 @@ explicit Euler, and their growth with the number of cells.
    cells: 10 ... 160 um), ``implicit`` and ``krylov`` at 3.125 us: seconds per step and per unit
    wall strain, GMRES iterations, peak memory of the process so far.
 
-3. ``dt`` (``--dt-study``): speed against accuracy of ``krylov`` in the eight-cell scene: 2 ms
+3. ``grid`` (``--grid-study``): the eight-cell scene with ``krylov`` at 32, 48 and 64 points per
+   10 um, each in its own process: seconds per step and the process's peak memory.
+4. ``dt`` (``--dt-study``): speed against accuracy of ``krylov`` in the eight-cell scene: 2 ms
    at dt = 1.5625 ... 12.5 us, each cell's centroid at the end against the finest run's.
 
     python benchmarks/scaling.py | tee benchmarks/results/scaling.jsonl
@@ -126,14 +128,47 @@ def dt_study(dts_us=(1.5625, 3.125, 6.25, 12.5), end_ms: float = 2.0) -> list[di
     return out
 
 
+GRID_CHILD = """
+import json, resource, sys
+sys.path.insert(0, {here!r})
+from scaling import scene, Stepper
+st = Stepper(scene(8, "krylov", {dt!r}, ppu={ppu}))
+t = min(st.block(3) for _ in range(3))
+print(json.dumps({{"s_per_step": t, "maxrss_mb": resource.getrusage(
+    resource.RUSAGE_SELF).ru_maxrss / 1024, "markers": len(st.state.bodies.markers),
+    "gmres_iterations_per_step": st.coupling.iterations}}))
+"""
+
+
+def grid_study(ppus=(32, 48, 64)) -> list[dict]:
+    import subprocess
+
+    out = []
+    for ppu in ppus:
+        code = GRID_CHILD.format(here=str(Path(__file__).resolve().parent), dt=DT_LARGE_MS,
+                                 ppu=ppu)
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True)
+        row = json.loads(r.stdout.strip().splitlines()[-1])
+        out.append({"bench": "grid", "scheme": "krylov", "cells": 8,
+                    "grid": f"80x10/{ppu}", "points_per_10um": ppu,
+                    "dt_us": DT_LARGE_MS * 1e3, **row})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--cells", type=int, nargs="*", default=[1, 2, 4, 8, 16])
     ap.add_argument("--skip-scene", action="store_true")
-    ap.add_argument("--dt-study", action="store_true", help="only the dt study (3.)")
+    ap.add_argument("--dt-study", action="store_true", help="only the dt study (4.)")
+    ap.add_argument("--grid-study", action="store_true", help="only the grid study (3.)")
     args = ap.parse_args()
     m = meta()
+    if args.grid_study:
+        for row in grid_study():
+            print(json.dumps({**m, **row}), flush=True)
+        return
     if args.dt_study:
         for row in dt_study():
             print(json.dumps({**m, **row}), flush=True)
