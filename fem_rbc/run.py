@@ -96,7 +96,8 @@ def build(cfg: cfgmod.CaseConfig, ph: scene.Physics, cells0, comm: MPI.Comm,
     if bodies is not None:
         transfer = Transfer(flow, cfg.ib.kernel, timer)
         scheme = cfg.ib.scheme
-    coupling = COUPLINGS[scheme](flow, transfer, timer, **coupling_options(cfg, scheme))
+    options = coupling_options(cfg, scheme, bodies, grid, guards)
+    coupling = COUPLINGS[scheme](flow, transfer, timer, **options)
     return Built(flow, coupling, bodies, guards, setup_s)
 
 

@@ -10,20 +10,33 @@ from __future__ import annotations
 
 from fem_rbc.config import ConfigError
 from fem_rbc.coupling.explicit import ExplicitEuler, FlowOnly, Midpoint
+from fem_rbc.coupling.greens import window_for
 from fem_rbc.coupling.implicit import GreensImplicit
 from fem_rbc.coupling.krylov import KrylovImplicit
+from fem_rbc.coupling.transfer import half_width
 from fem_rbc.flow.model import MODEL_TRAITS, case_traits
 
 COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, KrylovImplicit,
                                  FlowOnly)}
 
-#: ib.scheme -> the coupling's keyword options from the case's ``ib`` section
-OPTIONS = {"krylov": lambda ib: {"rtol": ib.krylov_rtol, "refresh": ib.krylov_refresh}}
+def _window(cfg, bodies, grid, guards, per_cell: bool) -> int | None:
+    """The Green's table window of the scene (fem_rbc.coupling.greens.window_for)."""
+    return window_for(bodies, grid.h, grid.nx, guards.max_strain, half_width(cfg.ib.kernel),
+                      per_cell)
 
 
-def coupling_options(cfg, scheme: str) -> dict:
-    """The keyword options of coupling ``scheme`` for case ``cfg`` (none for most)."""
-    return OPTIONS[scheme](cfg.ib) if scheme in OPTIONS else {}
+#: ib.scheme -> the coupling's keyword options from the case and its scene
+OPTIONS = {
+    "implicit": lambda cfg, *scene: {"window": _window(cfg, *scene, per_cell=False)},
+    "krylov": lambda cfg, *scene: {"rtol": cfg.ib.krylov_rtol, "refresh": cfg.ib.krylov_refresh,
+                                   "window": _window(cfg, *scene, per_cell=True)},
+}
+
+
+def coupling_options(cfg, scheme: str, bodies=None, grid=None, guards=None) -> dict:
+    """The keyword options of coupling ``scheme`` for case ``cfg`` with its bodies, lattice
+    and guards (none for most couplings)."""
+    return OPTIONS[scheme](cfg, bodies, grid, guards) if scheme in OPTIONS else {}
 
 
 def check_compatible(scheme: str, model: str, viscosity_ratio: float = 1.0,

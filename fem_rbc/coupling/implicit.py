@@ -50,10 +50,12 @@ class GreensImplicit:
     name = "implicit"
     requires = Requirements(constant_viscosity=True)
 
-    def __init__(self, flow: FlowModel, transfer: Transfer, timer: Timer):
+    def __init__(self, flow: FlowModel, transfer: Transfer, timer: Timer,
+                 window: int | None = None):
+        """``window``: the Green's table's (fem_rbc.coupling.greens.window_for)."""
         self.flow, self.transfer, self.timer = flow, transfer, timer
         with timer("greens_table_setup"):
-            self.greens = GreensTable(flow)
+            self.greens = GreensTable(flow, window)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
         self.flow.track(bodies)

@@ -40,8 +40,11 @@ class KrylovImplicit(GreensImplicit):
 
     name = "krylov"
 
-    def __init__(self, flow, transfer, timer, rtol: float = 1e-8, refresh: int = 1):
-        super().__init__(flow, transfer, timer)
+    def __init__(self, flow, transfer, timer, rtol: float = 1e-8, refresh: int = 1,
+                 window: int | None = None):
+        """``window``: the Green's table's, which only the per-cell blocks use (one cell's
+        span: the table is then small whatever the channel's length)."""
+        super().__init__(flow, transfer, timer, window)
         self.rtol, self.refresh_every = rtol, refresh
         self.iterations = self.total_iterations = self.solves = 0
         self._M_cells: list[np.ndarray] | None = None

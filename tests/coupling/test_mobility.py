@@ -59,3 +59,33 @@ def test_total_force_reaches_fluid(stepper):
     F = np.array([[[1.0, 0.5], [-0.2, 0.3], [0.7, -1.1]]])
     b = stepper.spread(X.reshape(-1, 2), F.reshape(-1, 2))
     assert np.allclose([b[0::2].sum(), b[1::2].sum()], F.sum(axis=(0, 1)), rtol=0, atol=1e-13)
+
+
+def test_windowed_greens_table_is_the_full_one_where_it_applies():
+    """A table of the offsets |di| <= window only: the same mobility, bit for bit, for a cell
+    that spans less than the window, including one across the periodic seam (offsets near
+    nx - 1 are the negative ones); markers spanning more are refused; window_for bounds one
+    cell by half its stretched perimeter and declines scenes of several cells."""
+    from fem_rbc.bodies import BodySet
+    from fem_rbc.bodies.membrane import SpringMembrane
+    from fem_rbc.coupling.greens import GreensTable, window_for
+    from fem_rbc.membrane import shapes
+
+    sp_ = cached_spaces(80.0, 5.0, 16, "taylor_hood")  # nx = 128, h = 0.625
+    cp = helpers.coupling(StokesSolver(sp_, StokesParams(mu=1.2)), dt=1.0, scheme="implicit")
+    full, tr = cp.greens, cp.transfer
+    cell = shapes.place(shapes.reference_shape(0.7), (79.5, 2.5), 0.0)  # across the seam
+    p = shapes.reference_params(0.7)
+    bodies = BodySet((SpringMembrane(cell[None], p),))
+    w = window_for(bodies, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False)
+    assert w is not None and 2 * w + 1 < sp_.grid.nx
+    small = GreensTable(cp.flow, window=w)
+    assert small.T.nbytes < 0.5 * full.T.nbytes
+    W = tr.weights(cell)
+    assert np.array_equal(small.mobility(W), full.mobility(W))
+    far = np.r_[cell, cell[:5] + [30.0, 0.0]]
+    with pytest.raises(ValueError, match="more than the Green's table window"):
+        small.mobility(tr.weights(far))
+    two = BodySet((SpringMembrane(np.stack([cell, cell - [40.0, 0.0]]), p),))
+    assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False) is None
+    assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=True) == w
