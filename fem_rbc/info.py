@@ -33,6 +33,22 @@ def model_advice(cfg: cfgmod.CaseConfig, re: float) -> str | None:
             "deg; benchmarks/results/ns_vs_stokes.jsonl)")
 
 
+#: measured (benchmarks/results/scaling.jsonl, 2026-12-17): per step of the dense coupling
+#: against krylov, 4 and 8 cells at 64 points per 10 um
+KRYLOV_FROM_CELLS, DENSE_8_MS, KRYLOV_8_MS = 4, 522, 187
+
+
+def coupling_advice(cfg: cfgmod.CaseConfig) -> str | None:
+    """One line for a many-cell case on the dense implicit coupling."""
+    n = len(cfg.cells)
+    has_particles = cfg.particles or any(c.inclusion_fraction > 0 for c in cfg.cells)
+    if cfg.ib.scheme != "implicit" or n < KRYLOV_FROM_CELLS or has_particles:
+        return None
+    return (f"{n} cells: ib.scheme: krylov solves the same step at a cost linear in the cells "
+            f"(8 cells: {KRYLOV_8_MS} against {DENSE_8_MS} ms per step; "
+            "benchmarks/results/scaling.jsonl)")
+
+
 def case_info(cfg: cfgmod.CaseConfig) -> dict:
     ph = scene.physics(cfg)
     scene.check_models(cfg)
@@ -50,9 +66,9 @@ def case_info(cfg: cfgmod.CaseConfig) -> dict:
                  "reduced_unknowns": n_vel + n_p},
         "steps": ph.n_steps,
     }
-    advice = model_advice(cfg, info["groups"]["Re"])
+    advice = [a for a in (model_advice(cfg, info["groups"]["Re"]), coupling_advice(cfg)) if a]
     if advice:
-        info["advice"] = advice
+        info["advice"] = "; ".join(advice)
     if cfg.cells:
         est = explicit_dt_for_case(cfg)
         info["stability"] = {"scheme": cfg.ib.scheme, "explicit_max_dt_us": est,

@@ -41,6 +41,20 @@ def test_table(capsys):
     assert rows["advice"].startswith("Re = 0.082: advection is negligible")
 
 
+def test_many_cells_on_the_dense_coupling_are_advised_krylov(capsys):
+    """The 8 healthy cells of §4.3 (its infected cell made healthy) on ib.scheme implicit:
+    the advice names krylov and the measured costs; the shipped case with its infected cell
+    (particles: krylov cannot carry them) gets none."""
+    case = DEMO.parent / "irbc_healthy_cells.yaml"
+    healthy = ("cells=[" + ", ".join(f"{{s_star: 0.481, center_um: [{5 + 10 * k}, 5.0], "
+                                     "angle_deg: 90.0}" for k in range(8)) + "]")
+    assert main(["info", str(case), "--set", healthy]) == 0
+    out = capsys.readouterr().out
+    assert "8 cells: ib.scheme: krylov" in " ".join(out.split())
+    assert main(["info", str(case)]) == 0
+    assert "krylov" not in capsys.readouterr().out
+
+
 def test_table_of_a_cell_free_case(capsys):
     assert main(["info", str(DEMO.parent / "poiseuille_flow.yaml")]) == 0
     out = capsys.readouterr().out
