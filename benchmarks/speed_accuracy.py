@@ -20,8 +20,10 @@ same at the finer membrane and at the reference's resolution.
         > benchmarks/results/speed_accuracy.jsonl
     python benchmarks/speed_accuracy.py --out results/speed_accuracy --plot-only
 
-One JSON line per run (with N, l0/h, the stiffness multiples and Ca); the chart (error against
-wall time) is speed_accuracy.png in --out and is copied to docs/.
+One JSON line per run (with N, l0/h, the stiffness multiples and Ca); the chart is
+speed_accuracy.png in --out (copy it to docs/): the error against the converged reference of
+postprocess/converged_angle.py (docs/converged_angle.csv; its uncertainty shaded), one line per
+knob, against the wall time to the steady angle, with the Pareto front.
 """
 
 from __future__ import annotations
@@ -144,33 +146,88 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+#: one line per knob: (name, labels from the cheapest to the dearest setting)
+KNOBS = (
+    ("grid, N with it (20/38 ... 80/152)", ("implicit ppu20 N38 dt2", "implicit ppu40 dt2",
+                                            "implicit ppu60 N114 dt2", "check ppu80 N152 dt2")),
+    ("time step (10, 5, 2 us)", ("implicit ppu40 dt10", "implicit ppu40 dt5",
+                                 "implicit ppu40 dt2")),
+    ("membrane N at 40 points (38, 76, 152)", ("implicit ppu40 N38", "implicit ppu40 dt2",
+                                               "implicit ppu40 N152")),
+    ("kernel (roma3, peskin4, cosine4, fe)", ("implicit ppu40 roma3", "implicit ppu40 dt2",
+                                              "implicit ppu40 cosine4", "implicit ppu40 fe")),
+    ("element (Taylor-Hood, P1-iso-P2)", ("implicit ppu40 dt2", "p1_iso_p2 ppu40 dt2")),
+)
+CONVERGED = Path(__file__).resolve().parent.parent / "docs" / "converged_angle.csv"
+
+
+def converged_reference(path: Path = CONVERGED) -> tuple[float, float] | None:
+    """(angle, uncertainty) of postprocess/converged_angle.py, or None before it has run."""
+    import csv
+
+    if not path.exists():
+        return None
+    with path.open() as fh:
+        row = next((r for r in csv.DictReader(fh) if r["series"] == "reference"), None)
+    if row is None or not row["angle_deg"]:
+        return None
+    return float(row["angle_deg"]), float(row["uncertainty_deg"])
+
+
+def pareto(points: list[tuple[float, float, str]]) -> list[tuple[float, float, str]]:
+    """The points that no other point beats in both wall time and error, by wall time."""
+    front, best = [], float("inf")
+    for p in sorted(points):
+        if p[1] < best:
+            front.append(p)
+            best = p[1]
+    return front
+
+
 def plot(store: Path, path: Path) -> None:
-    """Chart of |angle - reference| against the wall time to within 0.5 deg, one point a run."""
+    """|angle - converged reference| against the wall time to the steady angle: one line per
+    knob, the reference's uncertainty shaded, the Pareto front marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     rows = {}
     for line in store.read_text().splitlines():
         r = json.loads(line)
         rows[r["label"]] = r  # last run of a label wins
-    ref = next((r for k, r in rows.items() if k.startswith("reference")), None)
+    ref = converged_reference()
     if ref is None:
         return
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for k, r in rows.items():
-        if r is ref:
-            continue
-        err = abs(r["steady_angle_deg"] - ref["steady_angle_deg"])
-        ax.loglog(max(r["wall_to_within_0.5deg_s"] or r["wall_time_s"], 1e-2), max(err, 1e-4),
-                  "o")
-        ax.annotate(k, (max(r["wall_to_within_0.5deg_s"] or r["wall_time_s"], 1e-2),
-                        max(err, 1e-4)), fontsize=7)
-    ax.set(xlabel="wall time to the steady angle within 0.5 deg [s]",
-           ylabel="|steady angle - reference| [deg]",
-           title=f"reference {ref['steady_angle_deg']:.3f} deg (ppu {ref.get('ppu')}, "
-                 f"N {ref.get('N')}, dt {1e3 * ref['overrides'].get('time.dt_ms', 2e-3):g} us)")
+    theta, unc = ref
+
+    def point(label):
+        r = rows[label]
+        return r["wall_time_s"], abs(r["steady_angle_deg"] - theta)
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    ax.axhspan(0.05, unc, color="0.9", label=f"within the reference's ± {unc:.2f} deg")
+    for (name, labels), mk in zip(KNOBS, "osD^v"):
+        have = [lb for lb in labels if lb in rows]
+        xs, ys = zip(*(point(lb) for lb in have))
+        ax.plot(xs, ys, mk + "-", label=name, ms=5)
+    front = pareto([(*point(lb), lb) for lb in rows if lb in {x for _, k in KNOBS for x in k}])
+    ax.plot([p[0] for p in front], [p[1] for p in front], "k:", lw=1.2, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    some = FuncFormatter(lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else "")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(plain)
+        axis.set_minor_formatter(some)
+    ax.set_ylim(0.05, 4.0)
+    ax.set(xlabel="wall time to the steady angle [s] (2-core VM)",
+           ylabel="|steady angle - converged reference| [deg]",
+           title=f"demo cell, implicit coupling; reference {theta:.2f} ± {unc:.2f} deg "
+                 "(docs/converged_angle.png)")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
 
