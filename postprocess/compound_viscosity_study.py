@@ -16,7 +16,6 @@ lambda = 1 angle or below the last gives no value).  Writes compound_viscosity.c
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -28,7 +27,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from study_runs import Run, launch_all, write_csv  # noqa: E402
+from study_runs import Run, basic_parser, launch_all, write_csv  # noqa: E402
 from viscosity_contrast_study import CASE, DT_MS, END_MS, read_run  # noqa: E402
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
@@ -66,12 +65,7 @@ def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | No
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "viscosity_contrast")
-    ap.add_argument("--docs", type=Path, default=ROOT / "docs")
-    ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--plot-only", action="store_true")
-    args = ap.parse_args(argv)
+    args = basic_parser(__doc__, "viscosity_contrast").parse_args(argv)
     plain, comp = lambda_runs([S_STAR], LAMBDAS), compound_runs()
     if not args.plot_only:
         launch_all(plain + comp, args.out, args.jobs, False)

@@ -25,7 +25,6 @@ docs/converged_angle.png.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -36,7 +35,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_runs import write_csv  # noqa: E402
+from study_runs import basic_parser, write_csv  # noqa: E402
 
 from fem_rbc import units  # noqa: E402
 from fem_rbc.io.run_folder import read_summary  # noqa: E402
@@ -106,12 +105,7 @@ def plot(rows: list[dict], res: dict, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "converged_angle")
-    ap.add_argument("--docs", type=Path, default=ROOT / "docs")
-    ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--plot-only", action="store_true")
-    args = ap.parse_args(argv)
+    args = basic_parser(__doc__, "converged_angle").parse_args(argv)
     groups = series()
     if not args.plot_only:
         cases = [c for cs in groups.values() for c in cs]

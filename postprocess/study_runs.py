@@ -151,6 +151,16 @@ def read(run: Run, out: Path) -> Result | None:
     return Result(run, folder, s, cells)
 
 
+def basic_parser(doc: str, out_name: str) -> argparse.ArgumentParser:
+    """--out (results/OUT_NAME), --docs, --jobs and --plot-only of a study script."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / out_name)
+    ap.add_argument("--docs", type=Path, default=ROOT / "docs")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--plot-only", action="store_true")
+    return ap
+
+
 def parser(doc: str, default_out: str, default_strain: float, default_sps: float,
            n_default: int) -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=doc.splitlines()[0],
