@@ -41,8 +41,7 @@ KRYLOV_FROM_CELLS, DENSE_8_MS, KRYLOV_8_MS = 4, 522, 187
 def coupling_advice(cfg: cfgmod.CaseConfig) -> str | None:
     """One line for a many-cell case on the dense implicit coupling."""
     n = len(cfg.cells)
-    has_particles = cfg.particles or any(c.inclusion_fraction > 0 for c in cfg.cells)
-    if cfg.ib.scheme != "implicit" or n < KRYLOV_FROM_CELLS or has_particles:
+    if cfg.ib.scheme != "implicit" or n < KRYLOV_FROM_CELLS or scene.has_particles(cfg):
         return None
     return (f"{n} cells: ib.scheme: krylov solves the same step at a cost linear in the cells "
             f"(8 cells: {KRYLOV_8_MS} against {DENSE_8_MS} ms per step; "

@@ -55,6 +55,11 @@ def physics(cfg: CaseConfig) -> Physics:
     return Physics(rho, mu, dt, n_steps, alpha, f_x, u_bottom, u_top, shear, u_ref)
 
 
+def has_particles(cfg: CaseConfig) -> bool:
+    """Whether the case has rigid particles, free or inside its cells."""
+    return bool(cfg.particles) or any(c.inclusion_fraction > 0 for c in cfg.cells)
+
+
 def check_models(cfg: CaseConfig) -> None:
     """ConfigError if ib.scheme cannot run on flow.model (a coupling's requirements)."""
     from fem_rbc.coupling import check_compatible
@@ -62,8 +67,7 @@ def check_models(cfg: CaseConfig) -> None:
     if cfg.cells or cfg.particles:
         check_compatible(cfg.ib.scheme, cfg.flow.model, cfg.fluid.viscosity_ratio,
                          cfg.fluid.viscosity_scheme)
-    has_particles = cfg.particles or any(c.inclusion_fraction > 0 for c in cfg.cells)
-    if has_particles and cfg.ib.scheme != "implicit":
+    if has_particles(cfg) and cfg.ib.scheme != "implicit":
         raise ConfigError(f"ib.scheme: {cfg.ib.scheme} cannot carry rigid particles; expected "
                           "ib.scheme implicit (the constraint 2.35 is solved on its Green's table)")
 

@@ -144,10 +144,10 @@ def check_cases(base: Path, cases: list[SweepCase]) -> None:
 def plan(case: SweepCase, sweep: Sweep) -> str | None:
     """--overwrite, --resume, or None (nothing to do: steady, unstable, or finished at the
     case's end time; a run finished short of a later end time is resumed to it)."""
-    folder = sweep.out / case.name
-    s = read_summary(folder)
     if sweep.overwrite:
         return "--overwrite"
+    folder = sweep.out / case.name
+    s = read_summary(folder)
     resumable = (folder / "checkpoint.npz").exists()
     if s is not None and s.get("status") == "finished" and resumable:
         end_us = cfgmod.load(sweep.base_of(case), list(case.sets)).time.end_time_ms * 1e3

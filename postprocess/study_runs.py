@@ -110,9 +110,10 @@ def launch_all(runs: list[Run], out: Path, jobs: int, force: bool, dry_run: bool
     end time (a longer --wall-strain extends them), unstable ones listed; ``dry_run``: print
     their command lines only."""
     if not force:
-        for msg in filter(None, (dt_conflict(r, out) for r in runs)):
+        conflicts = {r.name: dt_conflict(r, out) for r in runs}
+        for msg in filter(None, conflicts.values()):
             print(msg, flush=True)
-        runs = [r for r in runs if dt_conflict(r, out) is None]
+        runs = [r for r in runs if conflicts[r.name] is None]
     if not runs:
         return
     sweep = study_sweep(runs, out, force)

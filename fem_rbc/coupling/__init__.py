@@ -19,6 +19,7 @@ from fem_rbc.flow.model import MODEL_TRAITS, case_traits
 COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, KrylovImplicit,
                                  FlowOnly)}
 
+
 def _window(cfg, bodies, grid, guards, per_cell: bool) -> int | None:
     """The Green's table window of the scene (fem_rbc.coupling.greens.window_for)."""
     return window_for(bodies, grid.h, grid.nx, guards.max_strain, half_width(cfg.ib.kernel),

@@ -32,6 +32,12 @@ from fem_rbc.bodies import BodySet
 from fem_rbc.coupling.implicit import GreensImplicit
 
 
+def spans(sizes) -> list[slice]:
+    """Consecutive slices of the given lengths (a cell's rows of a stacked vector)."""
+    ends = np.cumsum([0, *sizes])
+    return [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
+
+
 class KrylovImplicit(GreensImplicit):
     """The linearly implicit coupling by preconditioned GMRES on flow responses (module doc).
 
@@ -63,12 +69,9 @@ class KrylovImplicit(GreensImplicit):
         if self._M_cells is None or self._age >= self.refresh_every or \
                 [len(b) for b in blocks] != [len(m) for m in self._M_cells]:
             W = self.transfer.weights(X).tocsc()
-            self._M_cells, a = [], 0
-            with self.timer("mobility"):
-                for blk in blocks:
-                    n = len(blk) // 2
-                    self._M_cells.append(self.greens.mobility(W[:, a:a + n]))
-                    a += n
+            with self.timer("mobility"):  # the cell's markers: half its interleaved rows
+                self._M_cells = [self.greens.mobility(W[:, c])
+                                 for c in spans([len(b) // 2 for b in blocks])]
             self._age = 0
         self._age += 1
         return self._M_cells
@@ -78,14 +81,12 @@ class KrylovImplicit(GreensImplicit):
         M_cells = self._cell_blocks(X, blocks)
         with self.timer("implicit_solve"):
             lus = [sla.lu_factor(np.eye(len(K)) - dt * M @ K) for M, K in zip(M_cells, blocks)]
-        n = 2 * len(X)
+        n, cells = 2 * len(X), spans([len(b) for b in blocks])
 
         def apply(r: np.ndarray) -> np.ndarray:
-            out, a = np.array(r, dtype=float).ravel(), 0
-            for lu in lus:
-                b = a + len(lu[1])
-                out[a:b] = sla.lu_solve(lu, out[a:b])
-                a = b
+            out = np.array(r, dtype=float).ravel()
+            for lu, c in zip(lus, cells):
+                out[c] = sla.lu_solve(lu, out[c])
             return out
 
         return spla.LinearOperator((n, n), matvec=apply)
@@ -100,13 +101,12 @@ class KrylovImplicit(GreensImplicit):
             F = bodies.forces().ravel()
             blocks = bodies.force_blocks()
         rhs = U_bg + self._mobility(X, F)
+        cells = spans([len(b) for b in blocks])
 
         def K(v: np.ndarray) -> np.ndarray:
-            out, a = np.empty_like(v), 0
-            for blk in blocks:
-                b = a + len(blk)
-                out[a:b] = blk @ v[a:b]
-                a = b
+            out = np.empty_like(v)
+            for blk, c in zip(blocks, cells):
+                out[c] = blk @ v[c]
             return out
 
         n = len(rhs)

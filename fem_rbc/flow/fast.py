@@ -179,12 +179,12 @@ def _check_circulant(S, perm, s, a, b, v, tol) -> None:
                          f"periodic channel mesh")
 
 
-def velocity_layout(nx: int, ny: int, components: int = 2) -> tuple[np.ndarray, np.ndarray]:
+def velocity_layout(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """(column, key) of the reduced velocity unknowns of fem_rbc.flow.constraints: node
-    (j - 1) nx + i of the interior lattice rows j = 1 .. ny - 1, ``components`` interleaved.
+    (j - 1) nx + i of the interior lattice rows j = 1 .. ny - 1, both components interleaved.
     Column i // 2 (the coarse cell), key 8 j + 1 + 2 (i % 2) + c (ordered in y)."""
-    r = np.arange(components * nx * (ny - 1))
-    node, c = r // components, r % components
+    r = np.arange(2 * nx * (ny - 1))
+    node, c = r // 2, r % 2
     i, j = node % nx, node // nx + 1
     return i // 2, 8 * j + 1 + 2 * (i % 2) + c
 

@@ -177,13 +177,13 @@ class StokesSolver:
         self.body_load = m["M"] @ fb
         self.p_weight = m["Mp"] @ np.ones(self.spaces.n_p)
         self.p_weight /= self.p_weight.sum()
-        self.S = _petsc_matrix(S)
-        self.x, self.b = self.S.createVecs()
-        self.fast = None
+        self.S_r = S  # the reduced operator (scipy), for products with it
         if prm.solver == "fast":
             B_full = (pressure_reduction(self.spaces, pin=False).T @ m["B"] @ red.K_u).tocsr()
             self.fast = FastSaddle(A_r, B_full, self.spaces.grid.nx, self.spaces.grid.ny)
-        else:
+        else:  # a PETSc copy of the operator only for the PETSc solvers
+            self.S = _petsc_matrix(S)
+            self.x, self.b = self.S.createVecs()
             self.ksp = self._make_ksp()
 
     def _make_ksp(self) -> PETSc.KSP:

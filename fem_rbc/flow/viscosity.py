@@ -283,12 +283,9 @@ class VariableStokes(_ContrastStokes):
 
     def _operator(self) -> spla.LinearOperator:
         s, n = self.solver, self.solver.n_ur + self.solver.n_pr
-        x_vec, y_vec = s.S.createVecs()
 
         def matvec(x: np.ndarray) -> np.ndarray:
-            x_vec.getArray()[:] = x.ravel()
-            s.S.mult(x_vec, y_vec)
-            y = y_vec.getArray().copy()
+            y = s.S_r @ x.ravel()
             y[: s.n_ur] += self.E_r @ x.ravel()[: s.n_ur]
             return y
 
