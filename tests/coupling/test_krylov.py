@@ -113,17 +113,17 @@ def test_krylov_equals_dense_in_non_stationary_models(model, comm_tmp):
 
 def test_krylov_step_limit_is_the_dense_schemes(comm_tmp):
     """The same equations have the same edge.  The demo-grid cell runs 30 ms at 240 us with
-    either scheme.  At 640 us (0.32 strain per step) a guard stops both before 30 ms (measured:
-    at step 19-38 of 46, as round-off goes: serial or 2 ranks, either scheme).  In between
-    lies a band where a slow mode trips a guard or not: at 320 us the dense scheme runs 30 ms
-    and krylov stops at step 85, its GMRES residual (1e-8) being a larger seed than a direct
-    solve's round-off."""
-    for dt_ms, unstable in ((0.24, False), (0.64, True)):
+    either scheme.  At 640 us (0.32 strain per step) a guard stops both within 60 ms (measured:
+    at step 19-47, as round-off goes: serial or 2 ranks, either scheme; step 47 under MPI is
+    why the run is 60 ms, 93 steps, long).  In between lies a band where a slow mode trips a
+    guard or not: at 320 us the dense scheme runs 30 ms and krylov stops at step 85, its GMRES
+    residual (1e-8) being a larger seed than a direct solve's round-off."""
+    for dt_ms, end_ms, unstable in ((0.24, 30.0, False), (0.64, 60.0, True)):
         for scheme in ("implicit", "krylov"):
             data = copy.deepcopy(CASE)
             data.update(channel={"length_um": 28.0, "height_um": 14.0, "points_per_10um": 40},
                         cells=[{"s_star": 0.7, "center_um": [14.0, 7.0], "angle_deg": 30.0}],
-                        time={"dt_ms": dt_ms, "end_time_ms": 30.0, "output_every": 5})
+                        time={"dt_ms": dt_ms, "end_time_ms": end_ms, "output_every": 5})
             data["ib"] = {"scheme": scheme}
             res = run_case(cfgmod.from_dict(data), comm_tmp / f"{scheme}{dt_ms}", "overwrite",
                            stream=io.StringIO())
