@@ -78,7 +78,7 @@ def assemble_scipy(form, comm: MPI.Comm) -> sp.csr_matrix | None:
     return out
 
 
-def _petsc_matrix(A: sp.csr_matrix) -> PETSc.Mat:
+def petsc_matrix(A: sp.csr_matrix) -> PETSc.Mat:
     A = A.tocsr()
     A.sort_indices()
     return PETSc.Mat().createAIJ(
@@ -99,7 +99,7 @@ class ComponentCholesky:
         scale = abs(S_r).max()
         if abs(xy).max() > 1e-14 * scale or abs(xx - yy).max() > 1e-12 * scale:
             raise ValueError("the operator couples the velocity components")
-        self.S = _petsc_matrix(xx.tocsr())
+        self.S = petsc_matrix(xx.tocsr())
         self.S.setOption(PETSc.Mat.Option.SPD, True)
         self.ksp = PETSc.KSP().create(PETSc.COMM_SELF)
         self.ksp.setOperators(self.S)
@@ -182,7 +182,7 @@ class StokesSolver:
             B_full = (pressure_reduction(self.spaces, pin=False).T @ m["B"] @ red.K_u).tocsr()
             self.fast = FastSaddle(A_r, B_full, self.spaces.grid.nx, self.spaces.grid.ny)
         else:  # a PETSc copy of the operator only for the PETSc solvers
-            self.S = _petsc_matrix(S)
+            self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()
             self.ksp = self._make_ksp()
 

@@ -48,7 +48,7 @@ from fem_rbc import compat
 from fem_rbc.flow.fields import to_function
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, gather_owned
-from fem_rbc.flow.stokes import StokesModel, StokesSolver, _to_scipy
+from fem_rbc.flow.stokes import StokesModel, StokesSolver, _to_scipy, petsc_matrix
 from fem_rbc.membrane import distance
 from fem_rbc.timing import Timer
 
@@ -275,6 +275,7 @@ class VariableStokes(_ContrastStokes):
         self.traits = FlowTraits(stationary=solver.params.alpha == 0, linear=True,
                                  constant_viscosity=False)
         self._x: np.ndarray | None = None
+        self._S = None  # a PETSc copy of the constant operator, for the products (rank 0)
         self.E_r, self.E_g = self.terms.reduced()  # of the terms' current mu
 
     def set_indicator(self, indicator: Indicator) -> None:
@@ -283,9 +284,14 @@ class VariableStokes(_ContrastStokes):
 
     def _operator(self) -> spla.LinearOperator:
         s, n = self.solver, self.solver.n_ur + self.solver.n_pr
+        if self._S is None:  # PETSc's product: 0.28 against scipy's 0.43 ms at the demo grid
+            self._S = petsc_matrix(s.S_r)
+        x_vec, y_vec = self._S.createVecs()
 
         def matvec(x: np.ndarray) -> np.ndarray:
-            y = s.S_r @ x.ravel()
+            x_vec.getArray()[:] = x.ravel()
+            self._S.mult(x_vec, y_vec)
+            y = y_vec.getArray().copy()
             y[: s.n_ur] += self.E_r @ x.ravel()[: s.n_ur]
             return y
 
