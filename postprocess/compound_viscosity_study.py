@@ -32,6 +32,7 @@ from viscosity_contrast_study import CASE, DT_MS, END_MS, read_run  # noqa: E402
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
+from fem_rbc.analysis.measures import lambda_eff  # noqa: E402
 from fem_rbc.io.run_folder import read_summary  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -55,13 +56,6 @@ def angle(run: Run, out: Path) -> float | None:
     """The steady angle of a run that reached one."""
     s = read_summary(run.folder(out))
     return s.get("steady_angle_deg") if s and s.get("status") == "steady" else None
-
-
-def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | None:
-    """lambda of the plain cell's curve at this angle (angles fall with lambda)."""
-    if not (angles[-1] <= theta <= angles[0]):
-        return None
-    return float(np.interp(theta, angles[::-1], lams[::-1]))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -46,6 +46,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
 
+from fem_rbc.analysis.measures import classify_irbc as classify  # noqa: E402
+
 CASE = sr.ROOT / "cases" / "irbc_poiseuille.yaml"
 U_MAX = (1.0, 5.0, 15.0)
 PHIS = (0.2, 0.3, 0.4)
@@ -81,26 +83,6 @@ def all_runs(strain: float, sps: float) -> dict[str, sr.Run]:
                 ns = ["flow.model=navier_stokes", "flow.initial=steady"]
                 runs[name + "_ns"] = sr.Run(name + "_ns", CASE, {**p, "model": "ns"}, sets + ns)
     return runs
-
-
-def classify(strain: np.ndarray, yc: np.ndarray, H: float = sr.H) -> dict:
-    """The motion over the last quarter of the run (rules in the module docstring)."""
-    late = strain >= strain[0] + 0.75 * (strain[-1] - strain[0])
-    s, d = strain[late], yc[late] - H / 2
-    fit = np.polyfit(s, d, 1) if len(s) > 2 else np.array([0.0, d.mean()])
-    ptp = float(np.ptp(d - np.polyval(fit, s)))
-    drift = float(abs(fit[0]) * (s[-1] - s[0]))
-    offset = float(abs(d.mean()))
-    if ptp >= 0.05 * H:
-        motion = "oscillation"
-    elif offset >= 0.25 * H:
-        motion = "stick to wall"
-    elif offset < 0.1 * H and drift < 0.05 * H:
-        motion = "steady pulling"
-    else:
-        motion = "migrating"
-    return {"motion": motion, "late_ptp_um": ptp, "late_offset_um": offset,
-            "late_drift_um": drift}
 
 
 def row(r: sr.Result) -> dict:

@@ -62,6 +62,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
 
+from fem_rbc.analysis.measures import approach  # noqa: E402,F401
+
 CASE = sr.ROOT / "cases/poiseuille_ns_vs_stokes.yaml"
 STARTS = {"side": (3.0, 0.0), "centre": (5.0, 45.0)}
 DEFAULT = [f"s{s:g}_kb{kb:g}_u1.8_side_{m}" for s in (0.481, 0.9) for kb in (0.1, 1.0)
@@ -85,26 +87,6 @@ def runs(sps: float, wall_strain: float) -> dict[str, sr.Run]:
                                  model=m)
                         out[f"{cfg}_{m}"] = sr.Run(f"{cfg}_{m}", CASE, p, sets)
     return out
-
-
-def approach(strain: np.ndarray, yc: np.ndarray) -> dict:
-    """Exponential approach rate to the centre line and the half-distance strain (docstring)."""
-    d = np.abs(yc - sr.H / 2)
-    d0 = d[0]
-    res = {"k_per_strain": None, "fit_to_strain": None, "gamma_half": None}
-    if d0 < 0.5 or len(d) < 3:  # a centre start has no approach
-        return res
-    close = np.nonzero(d <= d0 / 4)[0]
-    end = int(close[0]) if close.size else len(d) - 1
-    sel = slice(0, max(end, 2) + 1)
-    k = -np.polyfit(strain[sel], np.log(np.maximum(d[sel], 1e-6)), 1)[0]
-    half = np.nonzero(d <= d0 / 2)[0]
-    if half.size and half[0] > 0:
-        i = int(half[0])
-        g = np.interp(d0 / 2, [d[i], d[i - 1]], [strain[i], strain[i - 1]])
-        res["gamma_half"] = float(g)
-    res.update(k_per_strain=float(k), fit_to_strain=float(strain[sel][-1]))
-    return res
 
 
 def rows_of(results: list[sr.Result]) -> list[dict]:

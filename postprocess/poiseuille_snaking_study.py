@@ -61,7 +61,6 @@ ms above each), for every run found in --out.  --plot-only re-reads the run fold
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -70,16 +69,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from scipy.signal import find_peaks  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
+
+from fem_rbc.analysis.measures import SNAKE_RATIO, oscillation  # noqa: E402,F401
 
 CASE = sr.ROOT / "cases/poiseuille_stiff_snaking.yaml"
 KB = 100.0
 DEFAULT = [f"s{s:g}_u54_{m}" for s in (0.9, 0.481) for m in ("ns", "stokes")]
 STYLE = {"stokes": dict(c="tab:red", ls="-"), "ns": dict(c="tab:blue", ls="--")}
-SNAKE_RATIO, PROMINENCE_UM, SETTLED = 0.9, 0.02, 0.1
+
 
 
 def expected(s: float, model: str) -> str:
@@ -99,66 +99,6 @@ def runs(sps: float, wall_strain: float) -> dict[str, sr.Run]:
                 out[name] = sr.Run(name, CASE, dict(config=f"s{s:g}_u{u:g}", s=s, kb=KB, u=u,
                                                     model=m), sets)
     return out
-
-
-def _refine(x: np.ndarray, y: np.ndarray, i: int) -> tuple[float, float]:
-    """Vertex of the parabola through samples i-1, i, i+1 (the sample itself at an end)."""
-    if i <= 0 or i >= len(y) - 1:
-        return float(x[i]), float(y[i])
-    c = np.polyfit(x[i - 1:i + 2] - x[i], y[i - 1:i + 2], 2)
-    if c[0] == 0:
-        return float(x[i]), float(y[i])
-    xv = float(np.clip(-c[1] / (2 * c[0]), x[i - 1] - x[i], x[i + 1] - x[i]))
-    return float(x[i] + xv), float(np.polyval(c, xv))
-
-
-def oscillation(strain: np.ndarray, yc: np.ndarray, prominence: float = PROMINENCE_UM) -> dict:
-    """Turning points, period, amplitude ratio per period, decrement, verdict (docstring)."""
-    d = yc - sr.H / 2
-    d0 = d[0]
-    res: dict = {"first_crossing_strain": None, "n_extrema": 0, "extrema": "",
-                 "period_strain": None, "ratio_per_period": None, "ratio_last_period": None,
-                 "log_decrement": None,
-                 "decay_rate_per_strain": None, "amp_first_um": None, "amp_last_um": None,
-                 "overshoot_ratio": None,
-                 "periods_seen": 0.0}
-    cross = np.nonzero(np.sign(d[1:]) != np.sign(d0))[0]
-    tail = np.abs(d[int(0.8 * len(d)):])
-    settled = bool(tail.size and tail.max() <= SETTLED * abs(d0))
-    if not cross.size:
-        res["verdict"] = "damps" if settled else "undetermined (run longer)"
-        return res
-    i0 = int(cross[0]) + 1
-    res["first_crossing_strain"] = float(strain[i0])
-    seg = d[i0:]
-    idx = sorted(set(find_peaks(seg, prominence=prominence)[0]) |
-                 set(find_peaks(-seg, prominence=prominence)[0]))
-    ext: list[tuple[float, float]] = []
-    for i in idx:
-        g, v = _refine(strain[i0:], seg, i)
-        if ext and np.sign(v) == np.sign(ext[-1][1]):
-            if abs(v) > abs(ext[-1][1]):
-                ext[-1] = (g, v)
-            continue
-        ext.append((g, v))
-    A = np.array([abs(v) for _, v in ext])
-    gs = np.array([g for g, _ in ext])
-    res.update(n_extrema=len(ext), extrema=";".join(f"{g:.2f}:{v:+.4f}" for g, v in ext),
-               periods_seen=max(len(ext) - 1, 0) / 2)
-    if len(ext) >= 1:
-        res.update(amp_first_um=float(A[0]), amp_last_um=float(A[-1]),
-                   overshoot_ratio=float(A[0] / abs(d0)))
-    if len(ext) < 2:
-        res["verdict"] = "damps" if settled else "undetermined (run longer)"
-        return res
-    period = 2 * float(np.mean(np.diff(gs)))
-    r = float(np.mean(A[2:] / A[:-2])) if len(ext) >= 3 else float((A[1] / A[0]) ** 2)
-    late = float(np.mean(A[-2:] / A[-4:-2])) if len(ext) >= 4 else r
-    dec = -math.log(r) if r > 0 else None
-    res.update(period_strain=period, ratio_per_period=r, ratio_last_period=late,
-               log_decrement=dec, decay_rate_per_strain=None if dec is None else dec / period,
-               verdict="snakes" if late >= SNAKE_RATIO else "damps")
-    return res
 
 
 def rows_of(results: list[sr.Result]) -> list[dict]:

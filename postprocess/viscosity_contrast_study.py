@@ -41,6 +41,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from study_runs import Run, launch_all, write_csv  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
+from fem_rbc.analysis.measures import shear_motion as classify  # noqa: E402
+from fem_rbc.analysis.measures import transition  # noqa: E402
 from fem_rbc.analysis.plots import read_table  # noqa: E402
 from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
 from fem_rbc.io.run_folder import read_summary  # noqa: E402
@@ -64,19 +66,6 @@ def runs(s_stars, lams, end_ms: float = END_MS) -> list[Run]:
     return out
 
 
-def classify(summary: dict, theta: np.ndarray) -> str:
-    """tank-treading / tumbling / undecided from the status and the angle history: a cell
-    whose long axis turns past the flow direction (angle below -1 deg, or wrapped through
-    +-90) has no steady tank-treading angle; one still drifting at a positive angle is
-    undecided (near the transition the approach is slow; a longer --end-ms decides)."""
-    if summary.get("status") == "steady":
-        return "tank-treading"
-    wrapped = len(theta) > 1 and np.max(np.abs(np.diff(theta))) > 90.0
-    if wrapped or (len(theta) and np.min(theta) < -1.0):
-        return "tumbling"
-    return "undecided" if summary.get("status") == "finished" else str(summary.get("status"))
-
-
 def read_run(folder: Path) -> tuple[dict, str] | None:
     """(summary, motion) of a run folder (:func:`classify`), or None if it has no summary."""
     s = read_summary(folder)
@@ -97,16 +86,6 @@ def row(run: Run, out: Path) -> dict | None:
             "ks_angle_deg": theory.keller_skalak_angle_for_reduced_area(s_star, lam),
             "ks_lambda_star": theory.tumbling_threshold(p),
             "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s")}
-
-
-def transition(rows: list[dict], s_star: float) -> tuple[float | None, float | None]:
-    """(last tank-treading lambda, first tumbling lambda above it) of one s*."""
-    r = sorted((x for x in rows if x["s_star"] == s_star), key=lambda x: x["lambda"])
-    tt = [x["lambda"] for x in r if x["motion"] == "tank-treading"]
-    last = max(tt) if tt else None
-    tu = [x["lambda"] for x in r if x["motion"] == "tumbling" and (last is None or
-                                                                   x["lambda"] > last)]
-    return last, (min(tu) if tu else None)
 
 
 def plot_angles(rows: list[dict], path: Path) -> None:

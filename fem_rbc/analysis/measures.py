@@ -1,0 +1,172 @@
+"""What the studies of chapters 3-5 measure in a run's history, as plain functions of arrays:
+the approach of a cell to the centre line of a Poiseuille flow (§3.2), the oscillation of a
+stiff cell about it (§3.3), the motion of an infected cell (§4.2), tank-treading against
+tumbling in shear (§5.1) and the effective viscosity ratio of a compound cell (§5.2).
+
+The study scripts of ``postprocess/`` and ``fem-rbc report`` (fem_rbc.report) share them, so a
+figure in ``docs/`` and a verdict in the report read a run the same way.  Lengths in um, the
+strain is the wall shear strain G t of a Poiseuille flow (G = 4 u_max / H) or the shear strain
+of a shear flow.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import find_peaks
+
+H_CHANNEL = 10.0  # the chapter 3-4 Poiseuille channels [um]
+SNAKE_RATIO = 0.9  # an oscillation that keeps >= 90 % of its amplitude per period snakes
+PROMINENCE_UM = 0.02  # turning points smaller than this are noise
+SETTLED = 0.1  # a cell within 10 % of its release offset over the last fifth has settled
+
+
+def approach(strain: np.ndarray, yc: np.ndarray, H: float = H_CHANNEL) -> dict:
+    """Exponential approach to the centre line, |y_c - H/2| ~ exp(-k G t) (§3.2): k per unit
+    of wall strain fitted (least squares on the logarithm) from the release until the offset
+    has fallen to a quarter (or the end), and the strain at which it has halved.  A cell
+    released within 0.5 um of the centre line has no approach (None)."""
+    d = np.abs(yc - H / 2)
+    d0 = d[0]
+    res = {"k_per_strain": None, "fit_to_strain": None, "gamma_half": None}
+    if d0 < 0.5 or len(d) < 3:  # a centre start has no approach
+        return res
+    close = np.nonzero(d <= d0 / 4)[0]
+    end = int(close[0]) if close.size else len(d) - 1
+    sel = slice(0, max(end, 2) + 1)
+    k = -np.polyfit(strain[sel], np.log(np.maximum(d[sel], 1e-6)), 1)[0]
+    half = np.nonzero(d <= d0 / 2)[0]
+    if half.size and half[0] > 0:
+        i = int(half[0])
+        g = np.interp(d0 / 2, [d[i], d[i - 1]], [strain[i], strain[i - 1]])
+        res["gamma_half"] = float(g)
+    res.update(k_per_strain=float(k), fit_to_strain=float(strain[sel][-1]))
+    return res
+
+
+def _refine(x: np.ndarray, y: np.ndarray, i: int) -> tuple[float, float]:
+    """Vertex of the parabola through samples i-1, i, i+1 (the sample itself at an end)."""
+    if i <= 0 or i >= len(y) - 1:
+        return float(x[i]), float(y[i])
+    c = np.polyfit(x[i - 1:i + 2] - x[i], y[i - 1:i + 2], 2)
+    if c[0] == 0:
+        return float(x[i]), float(y[i])
+    xv = float(np.clip(-c[1] / (2 * c[0]), x[i - 1] - x[i], x[i + 1] - x[i]))
+    return float(x[i] + xv), float(np.polyval(c, xv))
+
+
+def _extrema(strain: np.ndarray, d: np.ndarray, prominence: float) -> list[tuple[float, float]]:
+    """Alternating turning points (strain, offset) of d, refined by parabolas."""
+    idx = sorted(set(find_peaks(d, prominence=prominence)[0]) |
+                 set(find_peaks(-d, prominence=prominence)[0]))
+    ext: list[tuple[float, float]] = []
+    for i in idx:
+        g, v = _refine(strain, d, i)
+        if ext and np.sign(v) == np.sign(ext[-1][1]):
+            if abs(v) > abs(ext[-1][1]):
+                ext[-1] = (g, v)
+            continue
+        ext.append((g, v))
+    return ext
+
+
+def _decay(ext: list[tuple[float, float]]) -> dict:
+    """Period, amplitude ratio per period (mean, and over the last period), decrement."""
+    A = np.array([abs(v) for _, v in ext])
+    gs = np.array([g for g, _ in ext])
+    period = 2 * float(np.mean(np.diff(gs)))
+    r = float(np.mean(A[2:] / A[:-2])) if len(ext) >= 3 else float((A[1] / A[0]) ** 2)
+    late = float(np.mean(A[-2:] / A[-4:-2])) if len(ext) >= 4 else r
+    dec = -math.log(r) if r > 0 else None
+    return dict(period_strain=period, ratio_per_period=r, ratio_last_period=late,
+                log_decrement=dec, decay_rate_per_strain=None if dec is None else dec / period,
+                verdict="snakes" if late >= SNAKE_RATIO else "damps")
+
+
+def oscillation(strain: np.ndarray, yc: np.ndarray, prominence: float = PROMINENCE_UM,
+                H: float = H_CHANNEL) -> dict:
+    """The swing of a cell about the centre line after it first crosses it (§3.3): turning
+    points, period, amplitude ratio per period, logarithmic decrement, and the verdict
+    "snakes" (>= SNAKE_RATIO of the amplitude kept over the last period), "damps", or
+    "undetermined (run longer)" when fewer than two turning points are seen and the cell has
+    not settled."""
+    d = yc - H / 2
+    d0 = d[0]
+    res: dict = {"first_crossing_strain": None, "n_extrema": 0, "extrema": "",
+                 "period_strain": None, "ratio_per_period": None, "ratio_last_period": None,
+                 "log_decrement": None, "decay_rate_per_strain": None, "amp_first_um": None,
+                 "amp_last_um": None, "overshoot_ratio": None, "periods_seen": 0.0}
+    cross = np.nonzero(np.sign(d[1:]) != np.sign(d0))[0]
+    tail = np.abs(d[int(0.8 * len(d)):])
+    settled = bool(tail.size and tail.max() <= SETTLED * abs(d0))
+    res["verdict"] = "damps" if settled else "undetermined (run longer)"
+    if not cross.size:
+        return res
+    i0 = int(cross[0]) + 1
+    res["first_crossing_strain"] = float(strain[i0])
+    ext = _extrema(strain[i0:], d[i0:], prominence)
+    res.update(n_extrema=len(ext), extrema=";".join(f"{g:.2f}:{v:+.4f}" for g, v in ext),
+               periods_seen=max(len(ext) - 1, 0) / 2)
+    if ext:
+        res.update(amp_first_um=abs(ext[0][1]), amp_last_um=abs(ext[-1][1]),
+                   overshoot_ratio=abs(ext[0][1]) / abs(d0))
+    if len(ext) >= 2:
+        res.update(_decay(ext))
+    return res
+
+
+def classify_irbc(strain: np.ndarray, yc: np.ndarray, H: float = H_CHANNEL) -> dict:
+    """The motion of an infected cell over the last quarter of its run (§4.2; rules fixed
+    before any run): "oscillation" if the detrended peak-to-peak offset is >= 0.05 H; else
+    "stick to wall" if the mean offset is >= 0.25 H; else "steady pulling" if the mean offset
+    is < 0.1 H and the drift < 0.05 H; else "migrating" (still moving: run longer)."""
+    late = strain >= strain[0] + 0.75 * (strain[-1] - strain[0])
+    s, d = strain[late], yc[late] - H / 2
+    fit = np.polyfit(s, d, 1) if len(s) > 2 else np.array([0.0, d.mean()])
+    ptp = float(np.ptp(d - np.polyval(fit, s)))
+    drift = float(abs(fit[0]) * (s[-1] - s[0]))
+    offset = float(abs(d.mean()))
+    if ptp >= 0.05 * H:
+        motion = "oscillation"
+    elif offset >= 0.25 * H:
+        motion = "stick to wall"
+    elif offset < 0.1 * H and drift < 0.05 * H:
+        motion = "steady pulling"
+    else:
+        motion = "migrating"
+    return {"motion": motion, "late_ptp_um": ptp, "late_offset_um": offset,
+            "late_drift_um": drift}
+
+
+def shear_motion(summary: dict, theta: np.ndarray) -> str:
+    """tank-treading / tumbling / undecided in shear (§5.1) from the run's status and angle
+    history: a cell whose long axis turns past the flow direction (angle below -1 deg, or
+    wrapped through +-90) has no steady tank-treading angle; one still drifting at a positive
+    angle is undecided (near the transition the approach is slow; run longer)."""
+    if summary.get("status") == "steady":
+        return "tank-treading"
+    wrapped = len(theta) > 1 and np.max(np.abs(np.diff(theta))) > 90.0
+    if wrapped or (len(theta) and np.min(theta) < -1.0):
+        return "tumbling"
+    return "undecided" if summary.get("status") == "finished" else str(summary.get("status"))
+
+
+def transition(rows: list[dict], s_star: float) -> tuple[float | None, float | None]:
+    """(last tank-treading lambda, first tumbling lambda above it) of one s*; rows carry
+    "s_star", "lambda" and "motion" (:func:`shear_motion`)."""
+    r = sorted((x for x in rows if x["s_star"] == s_star), key=lambda x: x["lambda"])
+    tt = [x["lambda"] for x in r if x["motion"] == "tank-treading"]
+    last = max(tt) if tt else None
+    tu = [x["lambda"] for x in r if x["motion"] == "tumbling" and (last is None or
+                                                                   x["lambda"] > last)]
+    return last, (min(tu) if tu else None)
+
+
+def lambda_eff(theta: float, lams: np.ndarray, angles: np.ndarray) -> float | None:
+    """The viscosity ratio at which the plain cell tilts as much as the compound cell
+    (§5.2): linear interpolation of lambda against the angle of the plain cell's curve
+    (angles falling with lambda); None outside the curve."""
+    if not (angles[-1] <= theta <= angles[0]):
+        return None
+    return float(np.interp(theta, angles[::-1], lams[::-1]))
