@@ -1,4 +1,4 @@
-"""Command line: fem-rbc run | info | plot | sweep | shapes  (also `python -m fem_rbc`).
+"""Command line: fem-rbc run | info | plot | sweep | report | shapes  (also `python -m fem_rbc`).
 
 Exit codes: 0 success, 2 bad input (one-line message, nothing written), 3 numerical instability
 (message with step, time and likely cause; the last good checkpoint is kept).
@@ -48,6 +48,14 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("sweep", help="sweep file (base case, grid and/or cases, out)")
     w.add_argument("--jobs", type=int, default=1, help="cases at once on this machine")
     w.add_argument("--dry-run", action="store_true", help="print the runs, run nothing")
+    rep = sub.add_parser("report", help="run the validation studies and write a report",
+                         parents=[common])
+    rep.add_argument("--out", required=True, help="report folder (index.html, report.md, runs/)")
+    rep.add_argument("--quick", action="store_true",
+                     help="reduced runs (about 15 min on 2 cores with --jobs 2)")
+    rep.add_argument("--jobs", type=int, default=1, help="runs at once on this machine")
+    rep.add_argument("--only", nargs="+", metavar="STUDY", help="only these studies")
+    rep.add_argument("--list", action="store_true", help="list the studies and exit")
     s = sub.add_parser("shapes", help="draw the reference shapes for s* = 0.481 ... 1.0",
                        parents=[common])
     s.add_argument("--out", default="reference_shapes.png")
@@ -79,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "report":
+            return _report(args)
         if args.command == "shapes":
             from fem_rbc.analysis.shape_plots import plot_reference_shapes
 
@@ -103,6 +113,21 @@ def _sweep(args) -> int:
         bad = [r for r in rows if r["status"] in ("unstable", "crashed")]
         print(f"fem-rbc: {len(rows)} cases, {len(bad)} unstable or crashed; table in "
               f"{sweep.out / 'sweep.csv'}")
+    return 0
+
+
+def _report(args) -> int:
+    from fem_rbc import report
+    from fem_rbc.config import ConfigError
+
+    if args.list:
+        for st in report.REGISTRY.values():
+            print(f"{st.key:<22} {st.section:<10} {st.figure:<14} {st.title}")
+        return 0
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs {args.jobs}: expected 1 or more")
+    for path in report.build(Path(args.out), args.quick, args.jobs, args.only):
+        print(path)
     return 0
 
 

@@ -37,6 +37,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
 
+from fem_rbc.analysis.measures import cell_free_layers  # noqa: E402
 from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
 
 CASE = sr.ROOT / "cases" / "irbc_healthy_cells.yaml"
@@ -84,8 +85,7 @@ def measures(r: sr.Result) -> dict:
     tf, X = read_membrane_frames(r.folder)
     keep = tf * 1e-3 >= 0.5 * t.max()
     y = X[keep][..., 1]
-    out["cfl_bottom_um"] = float(y.min(axis=(1, 2)).mean())
-    out["cfl_top_um"] = float((H - y.max(axis=(1, 2))).mean())
+    out["cfl_bottom_um"], out["cfl_top_um"] = cell_free_layers(y, H)
     out["time_per_step_s"] = r.summary.get("time_per_step_s")
     return out
 

@@ -47,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
 
 from fem_rbc.analysis.measures import classify_irbc as classify  # noqa: E402
+from fem_rbc.analysis.measures import irbc_expected_motion as expected  # noqa: E402
 
 CASE = sr.ROOT / "cases" / "irbc_poiseuille.yaml"
 U_MAX = (1.0, 5.0, 15.0)
@@ -54,17 +55,6 @@ PHIS = (0.2, 0.3, 0.4)
 K_B = (1.0, 10.0)
 MOTIONS = ("steady pulling", "oscillation", "stick to wall", "migrating")
 MARKERS = {"steady pulling": "o", "oscillation": "s", "stick to wall": "v", "migrating": "x"}
-
-
-def expected(u: float, phi: float, kb: float) -> str:
-    """The dissertation's statement for this run (§4.2.2-4.2.4, Figs 4.4-4.5)."""
-    if kb == 1.0:
-        if phi < 0.35:
-            return "oscillation" if u <= 1.0 else "steady pulling"
-        return "stick to wall" if u <= 1.0 else "oscillation"
-    if phi < 0.35:
-        return "oscillation"
-    return "stick to wall" if u <= 15.0 else "oscillation"
 
 
 def all_runs(strain: float, sps: float) -> dict[str, sr.Run]:

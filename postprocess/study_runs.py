@@ -21,20 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_rbc import units
 from fem_rbc.analysis.plots import read_table
 from fem_rbc.io.run_folder import read_summary
+from fem_rbc.report.common import poiseuille_time_sets as time_sets  # noqa: F401
+from fem_rbc.report.common import wall_shear_rate_per_us  # noqa: F401
 from fem_rbc.sweep import Sweep, SweepCase, check_cases, run_sweep
 from fem_rbc.sweep import dry_run as sweep_dry_run
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 10.0  # channel height [um]
 MODELS = {"stokes": "stokes", "ns": "navier_stokes"}
-
-
-def wall_shear_rate_per_us(u_max_cm_s: float) -> float:
-    """G = 4 u_max / H in 1/us (code units, fem_rbc.units) for u_max in cm/s."""
-    return units.poiseuille_wall_shear_rate(units.from_cgs(u_max_cm_s, "velocity"), H)
 
 
 @dataclass
@@ -48,16 +44,6 @@ class Run:
 
     def folder(self, out: Path) -> Path:
         return out / self.name
-
-
-def time_sets(u_max_cm_s: float, strain_per_step: float, wall_strain: float,
-              output_every: int) -> list[str]:
-    """--set overrides of the time section: dt from the wall strain per step, end time a whole
-    number of steps."""
-    dt_ms = strain_per_step / wall_shear_rate_per_us(u_max_cm_s) * 1e-3
-    n = max(1, round(wall_strain / strain_per_step))
-    return [f"time.dt_ms={dt_ms:.12e}", f"time.end_time_ms={n * dt_ms:.12e}",
-            f"time.output_every={output_every}"]
 
 
 def cell_set(s: float, y: float, theta: float, kb: float) -> str:

@@ -139,6 +139,28 @@ def classify_irbc(strain: np.ndarray, yc: np.ndarray, H: float = H_CHANNEL) -> d
             "late_drift_um": drift}
 
 
+def irbc_expected_motion(u_max_cm_s: float, phi: float, k_b_multiple: float) -> str:
+    """The dissertation's account of an infected cell released off the centre line (§4.2.2-
+    4.2.4, Figs 4.4-4.5): at 1 k_b, Phi 0.2-0.3 oscillate at u_max <= 1 cm/s and pull steadily
+    faster; Phi 0.4 sticks to the wall at 1 cm/s and oscillates faster; at 10 k_b, Phi 0.2-0.3
+    oscillate and Phi 0.4 sticks to the wall up to 15 cm/s."""
+    if k_b_multiple == 1.0:
+        if phi < 0.35:
+            return "oscillation" if u_max_cm_s <= 1.0 else "steady pulling"
+        return "stick to wall" if u_max_cm_s <= 1.0 else "oscillation"
+    if phi < 0.35:
+        return "oscillation"
+    return "stick to wall" if u_max_cm_s <= 15.0 else "oscillation"
+
+
+def cell_free_layers(y_nodes: np.ndarray, H: float = H_CHANNEL) -> tuple[float, float]:
+    """(bottom, top) cell-free layer (§4.3): the distance from each wall to the nearest
+    membrane node of any cell, averaged over the frames; ``y_nodes`` has shape
+    (frames, cells, nodes)."""
+    return (float(y_nodes.min(axis=(1, 2)).mean()),
+            float((H - y_nodes.max(axis=(1, 2))).mean()))
+
+
 def shear_motion(summary: dict, theta: np.ndarray) -> str:
     """tank-treading / tumbling / undecided in shear (§5.1) from the run's status and angle
     history: a cell whose long axis turns past the flow direction (angle below -1 deg, or

@@ -1,0 +1,215 @@
+"""Chapter 5 of the dissertation in ``fem-rbc report``: a cytoplasm more viscous than the
+plasma (the smoothed-Heaviside viscosity of §2.7.1 by the constant-LHS scheme 2.77) and the
+effective viscosity of a compound cell.
+
+Verdict rules (fixed before any run):
+* viscosity_angle: reproduced if the steady angle falls strictly with lambda for each s*
+  and, at a lambda run for two s*, rises with s*.
+* lambda_eff: reproduced if the effective lambda of the compound cell (its angle matched on
+  the plain cell's angle-against-lambda curve) is within 25 % of the dissertation's fit,
+  eq. 5.5.
+* viscosity_dt: reproduced if the large-step coupling holds a step at lambda = 1 at which it
+  fails at lambda = 5, and holds a 4x smaller step at lambda = 5 (the lagged contrast of
+  scheme 2.77 needs the smaller step, §5.3).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from fem_rbc.analysis import measures, theory
+from fem_rbc.report.common import DEMO, figure, save
+from fem_rbc.report.study import (
+    Finding,
+    RunResult,
+    RunSpec,
+    Study,
+    cell_set,
+    fmt,
+    missing,
+    register,
+)
+
+FULL_CASE = "viscosity_contrast_shear.yaml"  # 30 x 30 um, 500/s
+
+
+def _vc_run(s: float, lam: float, quick: bool, phi: float = 0.0) -> RunSpec:
+    extra = {"inclusion_fraction": phi} if phi else {}
+    if quick:
+        sets = (cell_set(s, (14.0, 7.0), 30.0, **extra), f"fluid.viscosity_ratio={lam}")
+        return RunSpec(f"s{s:g}_lam{lam:g}_phi{phi:g}", DEMO, sets, cost_s=20 + 10 * lam)
+    sets = (cell_set(s, (15.0, 15.0), 30.0, **extra), f"fluid.viscosity_ratio={lam}",
+            "time.end_time_ms=30.0", "time.dt_ms=0.01")
+    return RunSpec(f"s{s:g}_lam{lam:g}_phi{phi:g}", FULL_CASE, sets, cost_s=60 + 30 * lam)
+
+
+def _parse(name: str) -> tuple[float, float, float]:
+    s, lam, phi = name[1:].split("_")
+    return float(s), float(lam[3:]), float(phi[3:])
+
+
+# --- §5.1, Fig. 5.3: the angle against lambda ------------------------------------------------
+
+def angle_plan(quick: bool) -> list[RunSpec]:
+    if quick:
+        return [_vc_run(0.7, lam, True) for lam in (1.0, 2.0, 3.0)] + [_vc_run(0.9, 2.0, True)]
+    return [_vc_run(s, lam, False) for s in (0.481, 0.7, 0.9) for lam in (1, 2, 3, 5, 7, 10)]
+
+
+def _rows(results: dict[str, RunResult]) -> list[dict]:
+    rows = []
+    for name, r in results.items():
+        s, lam, _ = _parse(name)
+        motion = measures.shear_motion(r.summary or {}, r.cells()["theta_deg"])
+        rows.append({"s_star": s, "lambda": lam, "motion": motion, "angle": r.angle()})
+    return rows
+
+
+def angle_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
+    bad = missing(results)
+    if bad:
+        return bad
+    rows = _rows(results)
+    tt = {(r["s_star"], r["lambda"]): r["angle"] for r in rows if r["motion"] == "tank-treading"}
+    stars = sorted({r["s_star"] for r in rows})
+    falls = all(np.all(np.diff([tt[k] for k in sorted(k for k in tt if k[0] == s)]) < 0)
+                for s in stars)
+    shared = [lam for lam in {k[1] for k in tt} if sum(k[1] == lam for k in tt) > 1]
+    rises = all(np.all(np.diff([tt[k] for k in sorted(k for k in tt if k[1] == lam)]) > 0)
+                for lam in shared)
+    nums = []
+    for r in sorted(rows, key=lambda r: (r["s_star"], r["lambda"])):
+        ks = theory.keller_skalak_angle_for_reduced_area(r["s_star"], r["lambda"])
+        val = f"{r['angle']:.2f}°" if r["angle"] is not None else r["motion"]
+        nums.append((f"θ at s* {r['s_star']:g}, λ {r['lambda']:g}",
+                     f"{val} (Keller–Skalak ellipse: {fmt(ks, '°') if ks else 'tumbles'})"))
+    for s in stars:
+        last, first = measures.transition(rows, s)
+        if first is not None:
+            p = theory.ellipse_for_reduced_area(s)
+            lam_star = theory.tumbling_threshold(p)
+            nums.append((f"tank-treading → tumbling, s* {s:g}",
+                         f"λ in ({last:g}, {first:g}); Keller–Skalak λ* {lam_star:.2f}"))
+    ok = falls and rises and bool(shared)
+    fig, (ax,) = figure()
+    for s in stars:
+        ks = sorted(k for k in tt if k[0] == s)
+        ax.plot([k[1] for k in ks], [tt[k] for k in ks], "o-", label=f"fem_rbc s* {s:g}")
+        lam = np.linspace(1, max(k[1] for k in ks) if ks else 2, 30)
+        ax.plot(lam, [theory.keller_skalak_angle_for_reduced_area(s, x) or np.nan for x in lam],
+                "--", lw=1, label=f"Keller–Skalak s* {s:g}")
+    ax.set(xlabel="λ", ylabel="θ [deg]", title="§5.1: θ against λ")
+    ax.legend(fontsize=7)
+    return Finding("reproduced" if ok else "differs", nums,
+                   "θ falls with λ and rises with s*; the cells sit above the fixed-shape theory"
+                   if ok else "a trend of the statement is not met",
+                   "" if ok else "see the numbers", save(fig, figdir / "viscosity_angle.png"))
+
+
+register(Study(
+    "viscosity_angle", "§5.1", "Fig. 5.3", "Tank-treading angle against the viscosity ratio",
+    "“In the tank-treading regime, the inclination angle θ is a decreasing function of the "
+    "viscosity ratio λ for the same swelling ratio s*, but for the same viscosity ratio λ, the "
+    "inclination angle θ increases as the swelling ratio s* increases.” Deviations from Keller–"
+    "Skalak are “due to the fact that their cells has a fixed elliptical boundary and no "
+    "deformability”.", angle_plan, angle_analyse,
+    quick_note="the demo channel (28 × 14 µm): s* 0.7 at λ 1, 2, 3 and s* 0.9 at λ 2 (the full "
+               "report: 30 × 30 µm, s* 0.481, 0.7, 0.9 × λ 1–10)"))
+
+
+# --- §5.2, Fig. 5.4: the effective viscosity of a compound cell -----------------------------
+
+def lambda_plan(quick: bool) -> list[RunSpec]:
+    if quick:
+        return [_vc_run(0.7, lam, True) for lam in (1.0, 2.0, 3.0)] + \
+            [_vc_run(0.7, 1.0, True, phi=0.1)]
+    return [_vc_run(0.9, lam, False) for lam in (1.0, 1.25, 1.5, 2.0, 3.0, 5.0)] + \
+        [_vc_run(0.9, 1.0, False, phi=p) for p in (0.05, 0.1, 0.2, 0.3, 0.4)]
+
+
+def lambda_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
+    bad = missing(results)
+    if bad:
+        return bad
+    curve = sorted((_parse(n)[1], r.angle()) for n, r in results.items()
+                   if _parse(n)[2] == 0 and r.angle() is not None)
+    lams, angs = np.array([c[0] for c in curve]), np.array([c[1] for c in curve])
+    nums, rel = [], []
+    fig, (ax,) = figure()
+    for name, r in sorted(results.items()):
+        phi = _parse(name)[2]
+        if phi == 0:
+            continue
+        a = r.angle()
+        le = None if a is None else measures.lambda_eff(a, lams, angs)
+        fit = float(theory.effective_viscosity_ratio(phi))
+        nums.append((f"Φ {phi:g}", f"θ {fmt(a, '°')}, λ_eff {fmt(le)} (eq. 5.5: {fit:.3f})"))
+        if le is not None:
+            rel.append(le / fit - 1)
+            ax.plot(phi, le, "o", color="tab:blue")
+    ph = np.linspace(0, 0.4, 30)
+    ax.plot(ph, theory.effective_viscosity_ratio(ph), "k--", lw=1, label="eq. 5.5")
+    ax.set(xlabel="Φ", ylabel="λ_eff", title="§5.2: effective viscosity ratio")
+    ax.legend(fontsize=8)
+    ok = bool(rel) and all(abs(x) <= 0.25 for x in rel)
+    worst = max(rel, key=abs) if rel else None
+    return Finding("reproduced" if ok else "differs", nums,
+                   f"λ_eff differs from eq. 5.5 by {100 * worst:+.0f} % (rule: ≤ 25 %)"
+                   if worst is not None else "no λ_eff within the curve",
+                   "" if ok else "resolution: the 4h-wide Peskin kernel smears the core over "
+                   "most of the gap to the membrane, so it drags the membrane more than a sharp "
+                   "one would (README §5.2)", save(fig, figdir / "lambda_eff.png"))
+
+
+register(Study(
+    "lambda_eff", "§5.2", "Fig. 5.4", "The effective viscosity of a compound cell",
+    "A rigid inclusion acts as a raise in interior viscosity; fitted, λ_eff = (1 − Φ)^−0.6894 "
+    "(eq. 5.5) on Φ 0.05–0.4 (30 × 50 µm).", lambda_plan, lambda_analyse,
+    quick_note="the demo cell with Φ 0.1, matched on its λ 1, 2, 3 curve (the full report: "
+               "s* 0.9 in 30 × 30 µm, Φ 0.05–0.4)"))
+
+
+# --- §5.3: the step the lagged contrast allows ----------------------------------------------
+
+def dt_plan(quick: bool) -> list[RunSpec]:
+    pairs = ((1.0, 320.0), (5.0, 80.0), (5.0, 320.0))
+    if not quick:
+        pairs += ((1.0, 640.0), (2.0, 80.0), (2.0, 320.0), (10.0, 80.0), (10.0, 320.0))
+    return [RunSpec(f"lam{lam:g}_dt{dt:g}", DEMO,
+                    (f"fluid.viscosity_ratio={lam}", f"time.dt_ms={dt * 1e-3}",
+                     "time.end_time_ms=6.0", "time.stop_when_steady=false",
+                     "output.fields=false", "time.output_every=1"), cost_s=10)
+            for lam, dt in pairs]
+
+
+def dt_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
+    st = {n: r.status for n, r in results.items()}
+    if any(s not in ("finished", "steady", "unstable") for s in st.values()):
+        return Finding("incomplete", [], "; ".join(f"{n}: {s}" for n, s in st.items()))
+    holds = {n: s != "unstable" for n, s in st.items()}
+    nums = [(n.replace("_", ", ").replace("lam", "λ ").replace("dt", "dt ") + " µs",
+             "holds 6 ms" if h else f"stopped: {results[n].summary.get('message', '')[:90]}")
+            for n, h in sorted(holds.items())]
+    ok = holds["lam1_dt320"] and not holds["lam5_dt320"] and holds["lam5_dt80"]
+    fig, (ax,) = figure()
+    for n, h in holds.items():
+        lam, dt = n[3:].split("_dt")
+        ax.plot(float(lam), float(dt), "o" if h else "x", color="tab:green" if h else "tab:red",
+                ms=9)
+    ax.set(xscale="log", yscale="log", xlabel="λ", ylabel="dt [µs]",
+           title="§5.3: o holds 6 ms, x stopped by a guard")
+    return Finding("reproduced" if ok else "differs", nums,
+                   "λ = 5 fails at a step λ = 1 holds, and holds a 4× smaller one" if ok else
+                   "the step limit does not fall with λ as stated", "",
+                   save(fig, figdir / "viscosity_dt.png"))
+
+
+register(Study(
+    "viscosity_dt", "§5.3", "—", "The time step of the constant-LHS scheme",
+    "“The terms moved to the right hand side in equation (2.77) contributes to the external "
+    "force and may need a smaller time step which makes the scheme less efficient.”",
+    dt_plan, dt_analyse,
+    quick_note="λ 1 at 320 µs, λ 5 at 80 and 320 µs on the demo cell (the full report adds λ 2 "
+               "and 10 and 640 µs)"))

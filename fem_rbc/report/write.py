@@ -1,0 +1,147 @@
+"""Writing the report: ``report.md`` (figures beside it in ``figures/``), a self-contained
+``index.html`` (the figures embedded) and ``report.json`` (every number, for scripts)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from fem_rbc.report.study import Finding, Study
+
+BADGE = {"reproduced": "#2e7d32", "differs": "#c62828", "incomplete": "#ef6c00",
+         "not run": "#757575"}
+
+
+@dataclass
+class Entry:
+    """One study in the report: the study, what it found, and the runs behind it
+    ({run name: (config hash, status, steps, wall time [s])})."""
+
+    study: Study
+    finding: Finding
+    runs: dict[str, tuple[str, str, int | None, float | None]]
+
+
+@dataclass
+class Header:
+    title: str
+    quick: bool
+    wall_s: float
+    machine: str
+    date: str
+    version: str
+
+
+def _intro(h: Header) -> str:
+    mode = "quick (`--quick`: reduced runs)" if h.quick else "full"
+    return (f"{mode} report, made in {h.wall_s / 60:.1f} min on {h.machine}, {h.date}, "
+            f"fem_rbc {h.version}.")
+
+
+def _summary_rows(entries: list[Entry]) -> list[tuple[str, str, str, str]]:
+    return [(e.study.section, e.study.figure, e.study.title, e.finding.verdict) for e in entries]
+
+
+def _runs_text(e: Entry) -> list[str]:
+    return [f"`{n}`: {st}, {steps if steps is not None else '—'} steps, "
+            f"{'—' if wall is None else f'{wall:.0f} s'} (run `{h}`)"
+            for n, (h, st, steps, wall) in e.runs.items()]
+
+
+def _cell(text: str) -> str:
+    """A Markdown table cell: a '|' in the text would end it."""
+    return text.replace("|", "\\|")
+
+
+def _figure_ref(study: Study) -> str:
+    return f" ({study.figure})" if study.figure != "—" else ""
+
+
+def markdown(h: Header, entries: list[Entry], out: Path) -> str:
+    lines = [f"# {h.title}", "", _intro(h), "",
+             "| section | figure | study | verdict |", "|---|---|---|---|"]
+    lines += [f"| {a} | {b} | [{c}](#{e.study.key}) | **{d}** |"
+              for (a, b, c, d), e in zip(_summary_rows(entries), entries)]
+    for e in entries:
+        f, st = e.finding, e.study
+        lines += ["", f'<a id="{st.key}"></a>', f"## {st.section} {st.title}{_figure_ref(st)}", "",
+                  f"**Dissertation:** {st.statement}", "", f"**Verdict: {f.verdict}.** "
+                  f"{f.difference}" + (f" *Likely cause:* {f.cause}" if f.cause else ""), ""]
+        if st.quick_note and h.quick:
+            lines += [f"*Reduced for `--quick`:* {st.quick_note}", ""]
+        if f.numbers:
+            lines += ["| quantity | fem_rbc |", "|---|---|"]
+            lines += [f"| {_cell(q)} | {_cell(v)} |" for q, v in f.numbers]
+            lines.append("")
+        if f.figure is not None:
+            lines += [f"![{st.key}]({f.figure.relative_to(out).as_posix()})", ""]
+        if e.runs:
+            lines += ["Runs: " + "; ".join(_runs_text(e)), ""]
+    return "\n".join(lines) + "\n"
+
+
+CSS = """body{font-family:sans-serif;max-width:960px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.6em 0}td,th{border:1px solid #ccc;padding:3px 8px;
+text-align:left;font-size:.92em}.v{color:#fff;padding:2px 8px;border-radius:4px}
+img{max-width:100%}blockquote{color:#444;border-left:3px solid #ccc;margin:.5em 0;
+padding-left:1em}.runs{font-size:.8em;color:#555}"""
+
+
+def _badge(v: str) -> str:
+    return f'<span class="v" style="background:{BADGE[v]}">{html.escape(v)}</span>'
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
+
+
+def _section(h: Header, e: Entry) -> list[str]:
+    f, st, esc = e.finding, e.study, html.escape
+    out = [f'<h2 id="{st.key}">{esc(st.section)} {esc(st.title)}{esc(_figure_ref(st))}</h2>',
+           f"<blockquote>{esc(st.statement)}</blockquote>",
+           f"<p>{_badge(f.verdict)} {esc(f.difference)}"
+           + (f" <em>Likely cause:</em> {esc(f.cause)}" if f.cause else "") + "</p>"]
+    if st.quick_note and h.quick:
+        out.append(f"<p><em>Reduced for --quick:</em> {esc(st.quick_note)}</p>")
+    if f.numbers:
+        out.append("<table><tr><th>quantity</th><th>fem_rbc</th></tr>" + "".join(
+            f"<tr><td>{esc(q)}</td><td>{esc(v)}</td></tr>" for q, v in f.numbers) + "</table>")
+    if f.figure is not None and f.figure.exists():
+        out.append(_img(f.figure))
+    if e.runs:
+        out.append('<p class="runs">' + esc("; ".join(_runs_text(e))) + "</p>")
+    return out
+
+
+def html_page(h: Header, entries: list[Entry]) -> str:
+    esc = html.escape
+    rows = "".join(f'<tr><td>{esc(a)}</td><td>{esc(b)}</td><td><a href="#{e.study.key}">'
+                   f"{esc(c)}</a></td><td>{_badge(d)}</td></tr>"
+                   for (a, b, c, d), e in zip(_summary_rows(entries), entries))
+    body = [f"<h1>{esc(h.title)}</h1>", f"<p>{esc(_intro(h))}</p>",
+            "<table><tr><th>section</th><th>figure</th><th>study</th><th>verdict</th></tr>"
+            f"{rows}</table>"]
+    for e in entries:
+        body += _section(h, e)
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{esc(h.title)}</title>"
+            f"<style>{CSS}</style></head><body>{''.join(body)}</body></html>\n")
+
+
+def as_json(h: Header, entries: list[Entry]) -> str:
+    return json.dumps({"header": h.__dict__, "studies": [
+        {"key": e.study.key, "section": e.study.section, "figure": e.study.figure,
+         "title": e.study.title, "verdict": e.finding.verdict,
+         "difference": e.finding.difference, "cause": e.finding.cause,
+         "numbers": e.finding.numbers, "runs": e.runs} for e in entries]}, indent=1)
+
+
+def write_all(h: Header, entries: list[Entry], out: Path) -> list[Path]:
+    paths = [out / "report.md", out / "index.html", out / "report.json"]
+    for path, text in zip(paths, (markdown(h, entries, out), html_page(h, entries),
+                                  as_json(h, entries))):
+        path.write_text(text)
+    return paths

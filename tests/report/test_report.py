@@ -1,0 +1,171 @@
+"""fem-rbc report: configuration hashes and run sharing, the verdict rules of the studies on
+synthetic runs with known answers, the writers, the folder rules, and one real study end to end
+(§5.3: the lagged contrast at lambda = 5 fails at a step lambda = 1 holds)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fem_rbc import cli
+from fem_rbc.report import REGISTRY, build, chapter3, chapter5
+from fem_rbc.report.runs import config_hash, plan_runs, sweep_of
+from fem_rbc.report.study import Finding, RunResult, RunSpec
+from fem_rbc.report.write import Entry, Header, html_page, markdown
+
+COLUMNS = ("step", "t", "strain", "cell", "xc", "yc", "theta_deg")
+
+
+def fake_run(folder: Path, status: str, angle: float | None = None, strain=None, yc=None,
+             theta=None) -> RunResult:
+    """A run folder with a summary and a cells.csv of the given histories."""
+    folder.mkdir(parents=True)
+    strain = np.linspace(0.0, 10.0, 101) if strain is None else strain
+    yc = np.full_like(strain, 5.0) if yc is None else yc
+    theta = np.full_like(strain, angle if angle is not None else 10.0) if theta is None \
+        else theta
+    rows = np.column_stack([np.arange(len(strain)), strain, strain, np.zeros_like(strain),
+                            np.zeros_like(strain), yc, theta])
+    np.savetxt(folder / "cells.csv", rows, delimiter=",", header=",".join(COLUMNS),
+               comments="")
+    summary = {"status": status, "steady_angle_deg": angle, "steps": 100, "wall_time_s": 1.0,
+               "message": "unstable at step 4" if status == "unstable" else ""}
+    (folder / "summary.json").write_text(json.dumps(summary))
+    return RunResult(RunSpec(folder.name, "demo_shear.yaml"), folder, summary)
+
+
+def test_config_hash_is_the_resolved_configuration():
+    """The same physics spelled two ways shares a hash; any changed value does not."""
+    a = config_hash(RunSpec("a", "demo_shear.yaml"))
+    b = config_hash(RunSpec("b", "demo_shear.yaml", ("fluid.viscosity_ratio=1.0",
+                                                     "channel.height_um=14")))
+    c = config_hash(RunSpec("c", "demo_shear.yaml", ("time.dt_ms=0.004",)))
+    assert a == b and a != c and re.fullmatch("[0-9a-f]{12}", a)
+
+
+def test_shared_runs_run_once_longest_first(tmp_path):
+    """The demo cell is a run of four studies of the quick report: it is one case."""
+    plan = plan_runs([REGISTRY[k] for k in ("shear_angle", "shear_models", "viscosity_angle",
+                                            "lambda_eff")], quick=True)
+    sweep = sweep_of(plan, tmp_path)
+    names = [c.name for c in sweep.cases]
+    assert len(names) == len(set(names)) == 9  # 4 + 2 + 4 + 4 runs, 6 of them shared
+    demo = config_hash(RunSpec("demo", "demo_shear.yaml"))
+    assert len(next(c for c in sweep.cases if c.name == demo).params["runs"].split()) == 4
+    costs = [next(s.cost_s for r in plan.values() for s, h in r.values() if h == n)
+             for n in names]
+    assert costs == sorted(costs, reverse=True)
+
+
+def test_shear_angle_rule(tmp_path):
+    """Rising with s*, lower when confined: reproduced; a confined angle above: differs."""
+    good = {n: fake_run(tmp_path / n, "steady", a) for n, a in
+            (("s0.481_c0.4", 16.0), ("s0.7_c0.4", 23.0), ("s0.9_c0.4", 31.0),
+             ("s0.7_c0.8", 19.0))}
+    assert chapter3.shear_analyse(good, tmp_path / "fig").verdict == "reproduced"
+    bad = dict(good, **{"s0.7_c0.8": fake_run(tmp_path / "x", "steady", 24.0)})
+    assert chapter3.shear_analyse(bad, tmp_path / "fig").verdict == "differs"
+    unfinished = dict(good, **{"s0.9_c0.4": fake_run(tmp_path / "y", "crashed")})
+    assert chapter3.shear_analyse(unfinished, tmp_path / "fig").verdict == "incomplete"
+
+
+@pytest.mark.parametrize("k_ns,verdict", [(0.07, "reproduced"), (0.0735, "reproduced"),
+                                          (0.08, "differs")])
+def test_poiseuille_rule_on_exponential_approaches(tmp_path, k_ns, verdict):
+    """|y_c - 5| = 2 exp(-k g): rates 0.07 against k_ns; within 5 % (and final centroids
+    within 0.05 um) reproduces."""
+    g = np.linspace(0.0, 15.0, 151)
+    runs = {m: fake_run(tmp_path / m, "finished", strain=g, yc=5 - 2 * np.exp(-k * g))
+            for m, k in (("stokes", 0.07), ("navier_stokes", k_ns))}
+    f = chapter3.poiseuille_analyse(runs, tmp_path / "fig")
+    assert f.verdict == verdict, f.difference
+
+
+def test_grid_convergence_rule(tmp_path):
+    """theta = 22 + 2 h (first order): order 1, extrapolation 22, reproduced; a non-monotone
+    sequence differs."""
+    def runs(values):
+        return {f"ppu{p}_N{round(76 * p / 40)}": fake_run(tmp_path / f"{p}_{v}", "steady", v)
+                for p, v in zip((40, 60, 90), values)}
+
+    f = chapter3.grid_analyse(runs([22 + 2 * 10 / p for p in (40, 60, 90)]), tmp_path / "f")
+    assert f.verdict == "reproduced"
+    assert dict(f.numbers)["observed order"] == "1.00"
+    assert dict(f.numbers)["Richardson extrapolation"].startswith("22.00°")
+    assert chapter3.grid_analyse(runs([23.0, 22.5, 22.7]), tmp_path / "g").verdict == "differs"
+
+
+def test_viscosity_rules(tmp_path):
+    """§5.1 falls with lambda, rises with s*; §5.2's lambda_eff against eq. 5.5; §5.3."""
+    curve = {"s0.7_lam1_phi0": 23.0, "s0.7_lam2_phi0": 17.0, "s0.7_lam3_phi0": 12.0,
+             "s0.9_lam2_phi0": 26.0}
+    runs = {n: fake_run(tmp_path / n, "steady", a) for n, a in curve.items()}
+    assert chapter5.angle_analyse(runs, tmp_path / "f").verdict == "reproduced"
+    flipped = dict(runs, **{"s0.9_lam2_phi0": fake_run(tmp_path / "low", "steady", 15.0)})
+    assert chapter5.angle_analyse(flipped, tmp_path / "f").verdict == "differs"
+    # eq. 5.5 at Phi 0.1 is 1.0753: the angle of lambda 1.0753 on the curve reproduces it
+    lam = {n: r for n, r in runs.items() if n.startswith("s0.7")}
+    near = dict(lam, **{"s0.7_lam1_phi0.1": fake_run(tmp_path / "c1", "steady",
+                                                     23 - 6 * 0.0753)})
+    assert chapter5.lambda_analyse(near, tmp_path / "f").verdict == "reproduced"
+    far = dict(lam, **{"s0.7_lam1_phi0.1": fake_run(tmp_path / "c2", "steady", 17.0)})
+    assert chapter5.lambda_analyse(far, tmp_path / "f").verdict == "differs"  # lambda_eff 2
+    dt = {"lam1_dt320": "finished", "lam5_dt80": "finished", "lam5_dt320": "unstable"}
+    dts = {n: fake_run(tmp_path / n, s) for n, s in dt.items()}
+    assert chapter5.dt_analyse(dts, tmp_path / "f").verdict == "reproduced"
+    dts["lam5_dt320"] = fake_run(tmp_path / "held", "finished")
+    assert chapter5.dt_analyse(dts, tmp_path / "f").verdict == "differs"
+
+
+def test_writers_are_self_contained_and_escape(tmp_path):
+    """index.html embeds its figures; a '|' in a number does not break the Markdown table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = tmp_path / "figures" / "a.png"
+    fig.parent.mkdir()
+    plt.figure()
+    plt.savefig(fig)
+    plt.close("all")
+    st = REGISTRY["viscosity_dt"]
+    e = Entry(st, Finding("differs", [("|u|", "7.98 | 0.35")], "it differs", "a cause", fig),
+              {"lam5_dt320": ("abc", "unstable", 3, 2.0)})
+    h = Header("t", True, 60.0, "m", "2026-12-17", "0")
+    page = html_page(h, [e])
+    assert "data:image/png;base64," in page and not re.search(r'src="(?!data:)', page)
+    md = markdown(h, [e], tmp_path)
+    assert r"| \|u\| | 7.98 \| 0.35 |" in md and "figures/a.png" in md
+    assert "**differs**" in md and "a cause" in md
+
+
+def test_report_refuses_a_folder_it_did_not_make(tmp_path, capsys):
+    """Exit 2, one line, the user's file untouched and nothing added."""
+    (tmp_path / "mine.txt").write_text("keep")
+    assert cli.main(["report", "--out", str(tmp_path), "--quick", "--only",
+                     "viscosity_dt"]) == 2
+    assert "not made by fem-rbc report" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt"]
+    assert cli.main(["report", "--out", str(tmp_path / "r"), "--only", "nosuch"]) == 2
+    assert not (tmp_path / "r").exists()
+
+
+def test_viscosity_dt_study_end_to_end_and_reuse(tmp_path):
+    """The real §5.3 study (three short runs of the demo cell): lambda = 5 is stopped at
+    320 us, where lambda = 1 holds, and holds 80 us; a second report reuses every run."""
+    out = tmp_path / "rep"
+    build(out, quick=True, jobs=1, only=["viscosity_dt"], stream=open("/dev/null", "w"))
+    data = json.loads((out / "report.json").read_text())
+    (study,) = data["studies"]
+    assert study["verdict"] == "reproduced", study
+    assert {n: r[1] for n, r in study["runs"].items()} == {
+        "lam1_dt320": "finished", "lam5_dt80": "finished", "lam5_dt320": "unstable"}
+    stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.json")}
+    build(out, quick=True, jobs=1, only=["viscosity_dt"], stream=open("/dev/null", "w"))
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.json")} == stamps
+    assert (out / "index.html").read_text().count("reproduced") >= 2
