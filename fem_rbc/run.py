@@ -6,7 +6,9 @@ Outputs (folder DIR):
   fluid.xdmf    velocity and pressure (P1) time series, for ParaView
   cells.csv     per output step and cell: step, t (ms), strain, xc, yc (um), theta_deg,
                 area (um^2), perimeter (um), taylor_D, max_strain, phase_deg
-  membranes.xdmf  membrane polylines (time series, data in membranes.bin), for ParaView
+  membranes.xdmf  membrane polylines (time series, data in membranes.bin), for ParaView, with
+                the node fields force, spring_strain, tension, curvature
+                (fem_rbc.membrane.node_fields; read back by io.membranes.read_node_fields)
   particles.csv per output step and rigid particle: step, t (ms), particle, xc, yc (um),
                 u, v (cm/s), omega_per_s (1/s, counter-clockwise positive), angle_deg
   particles.xdmf  rigid-particle outlines (time series, data in particles.bin; 64 points per

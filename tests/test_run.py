@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fem_rbc.io.membranes import read_membrane_frames
+from fem_rbc.io.membranes import read_membrane_frames, read_node_fields
+from fem_rbc.membrane import node_fields as nf
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL_CELL = ["--set", "channel.length_um=20", "--set", "channel.height_um=10",
@@ -92,6 +93,17 @@ def test_cell_run_outputs(cell_run):
     theta = data[:, cols.index("theta_deg")]
     assert theta[-1] < theta[0]
     assert (cell_run / "membranes.xdmf").exists() and (cell_run / "membranes.bin").exists()
+    _, X = read_membrane_frames(cell_run)
+    fields = read_node_fields(cell_run)  # issue 13: per-node fields for ParaView
+    assert list(fields) == ["force", "spring_strain", "tension", "curvature"]
+    assert fields["force"].shape == X.shape == (11, 1, 76, 2)
+    assert all(fields[k].shape == X.shape[:3] for k in ("spring_strain", "tension", "curvature"))
+    assert all(np.isfinite(a).all() for a in fields.values())
+    assert np.array_equal(fields["curvature"], nf.curvature(X.reshape(-1, 76, 2)).reshape(
+        X.shape[:3]))
+    tension, strain = fields["tension"], fields["spring_strain"]  # tension = k_l / l0 strain
+    c = np.median(tension / strain)
+    assert np.allclose(tension, c * strain, rtol=1e-9, atol=1e-9 * np.abs(tension).max())
 
 
 def test_plot_command(cell_run):

@@ -66,11 +66,16 @@ class BodySet:
     def _split(self, A: np.ndarray) -> list[np.ndarray]:
         return [A[a:b] for a, b in zip(self.offsets[:-1], self.offsets[1:])]
 
-    def forces(self) -> np.ndarray:
-        """The forces of the bodies on the fluid plus the interaction's, (M, 2)."""
+    def body_forces(self) -> list[np.ndarray]:
+        """The forces on the fluid of each body (its own plus the interaction's), (M_b, 2)."""
         parts = [b.forces() for b in self.bodies]
         if self.interaction is not None:
             parts = [p + q for p, q in zip(parts, self.interaction.forces(self.bodies))]
+        return parts
+
+    def forces(self) -> np.ndarray:
+        """The forces of the bodies on the fluid plus the interaction's, (M, 2)."""
+        parts = self.body_forces()
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def force_blocks(self) -> list[np.ndarray]:

@@ -18,8 +18,15 @@ Layout (format version 1):
   (vtkXdmfReader) caches a grid's points under the DataItem's first text node, which is the same
   file name for every frame; the comment makes it unique.  Xdmf3 (ParaView's default) and
   ElementTree read only the text ("membranes.bin"), comments are not part of it.
-* Xdmf3 parses Seek with atoi (a 32-bit int), so once a data file passes MAX_SEEK bytes the next
-  frames go to membranes.1.bin, membranes.2.bin, ...
+* Xdmf3 parses Seek with atoi (a 32-bit int), so once a frame's last block would start past
+  MAX_SEEK bytes the frame goes to the next data file: membranes.1.bin, membranes.2.bin, ...
+* Optional per-node fields (``write(t, X, fields)``): each an Attribute of the frame's Grid,
+  Center="Node", its float64 block in the same data file right after the frame's points.  A
+  (n_cells, N) array is a Scalar; a (n_cells, N, 2) array a Vector, stored with a zero third
+  component (VTK's vtkXdmfReader takes a Vector as 3 components: a 2-component one comes out
+  scrambled; dolfinx pads its 2D vectors alike).
+  Frames without fields (the particle outlines, runs from before the fields) have no Attribute,
+  and their bytes are those of the format without fields.  `read_node_fields` reads them back.
 
 Only rank 0 writes; on other ranks every method is a no-op.  A run killed after a flush but
 before its checkpoint leaves frames that the resumed run will write again: `resume_t` drops them
@@ -30,6 +37,7 @@ from __future__ import annotations
 
 import functools
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +49,16 @@ MAX_SEEK = 2**31 - 1
 SIGNATURE = "<!-- fem_rbc membrane series 1"
 CLOSING = "</Grid>\n</Domain>\n</Xdmf>\n"
 _BINARY = 'Format="Binary" Endian="Little"'
+FIELD_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+#: one node field of a frame line (its Name, AttributeType, Seek, Dimensions, data file)
+ATTRIBUTE = ('<Attribute Name="{name}" AttributeType="{kind}" Center="Node">'
+             f'<DataItem {_BINARY} NumberType="Float" Precision="8" Seek="{{seek}}" '
+             'Dimensions="{dims}"><!--{data}@{seek}-->{data}</DataItem></Attribute>')
+ATTRIBUTE_RE = re.compile(
+    f'<Attribute Name="(?P<name>{FIELD_NAME})" AttributeType="(?P<kind>Scalar|Vector)" '
+    r'Center="Node"><DataItem [^>]*Seek="(?P<seek>\d+)" Dimensions="(?P<dims>\d+(?: 3)?)">'
+    r'<!--[^>]*-->(?P<data>[^<]+)</DataItem></Attribute>')
+_ATTRIBUTES = "(?:" + re.sub(r"\(\?P<\w+>", "(?:", ATTRIBUTE_RE.pattern) + ")*"  # unnamed
 
 
 @dataclass(frozen=True)
@@ -78,13 +96,15 @@ def series_names(stem: str = DEFAULT_STEM) -> SeriesNames:
              f'Dimensions="{{cells}} {{nodes}}">{stem}.bin</DataItem></Topology>'
              '<Geometry GeometryType="XY">'
              f'<DataItem {_BINARY} NumberType="Float" Precision="8" Seek="{{seek}}" '
-             'Dimensions="{points} 2"><!--{data}@{seek}-->{data}</DataItem></Geometry></Grid>\n')
+             'Dimensions="{points} 2"><!--{data}@{seek}-->{data}</DataItem></Geometry>'
+             '{attributes}</Grid>\n')
     frame_re = re.compile(
         f'<Grid Name="{stem}" GridType="Uniform"><Time Value="(?P<t>[^"]+)"/><Topology '
         r'TopologyType="Polyline" NodesPerElement="(?P<nodes>\d+)" '
         r'NumberOfElements="(?P<cells>\d+)">'
         r'.*?<Geometry GeometryType="XY"><DataItem [^>]*Seek="(?P<seek>\d+)" '
         r'Dimensions="(?P<points>\d+) 2"><!--[^>]*-->(?P<data>[^<]+)</DataItem></Geometry>'
+        f'(?P<attributes>{_ATTRIBUTES})'
         r'</Grid>\n')
     return SeriesNames(stem, f"{stem}.xdmf", header, frame, frame_re,
                        re.compile(rf"{stem}(\.\d+)?\.bin"))
@@ -101,13 +121,33 @@ def connectivity(n_cells: int, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.hstack([ring, ring[:, :1]]))
 
 
+@dataclass(frozen=True)
+class _Field:
+    name: str
+    components: int  # 1: Scalar; 3: Vector (stored with a zero third component)
+    part: int
+    seek: int
+
+
 @dataclass
 class _Frame:
     t: float
     part: int
     seek: int
-    nbytes: int
+    nbytes: int  # of the points
     end: int  # byte offset in the XML just after this frame's line
+    fields: tuple[_Field, ...] = ()
+
+    def data_end(self) -> int:
+        """Byte offset, in data part `part`, just after this frame's last block."""
+        points = self.nbytes // 16
+        return max([self.seek + self.nbytes,
+                    *(f.seek + 8 * f.components * points for f in self.fields)])
+
+
+def _fields_of(attributes: str, names: SeriesNames) -> tuple[_Field, ...]:
+    return tuple(_Field(m["name"], 3 if m["kind"] == "Vector" else 1, names.part_of(m["data"]),
+                        int(m["seek"])) for m in ATTRIBUTE_RE.finditer(attributes))
 
 
 @dataclass
@@ -132,8 +172,24 @@ def _scan(xml: Path, names: SeriesNames) -> _Layout | None:
         cells, nodes = int(m["cells"]), int(m["nodes"])
         shape = (cells, nodes - 1)
         frames.append(_Frame(float(m["t"]), names.part_of(m["data"]), int(m["seek"]),
-                             16 * int(m["points"]), nl + 1))
+                             16 * int(m["points"]), nl + 1, _fields_of(m["attributes"], names)))
         pos = nl + 1
+
+
+def _field_block(name: str, a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Field `a` of a frame of `shape` (n_cells, N) as its data block: (points, 1) for a
+    Scalar (n_cells, N), (points, 3) for a Vector (n_cells, N, 2), the third component 0."""
+    if not re.fullmatch(FIELD_NAME, name):
+        raise ValueError(f"node field name {name!r}: expected letters, digits and _")
+    a = np.asarray(a, dtype="<f8")
+    if a.shape == shape:
+        return a.reshape(-1, 1)
+    if a.shape == (*shape, 2):
+        b = np.zeros((shape[0] * shape[1], 3), dtype="<f8")
+        b[:, :2] = a.reshape(-1, 2)
+        return b
+    raise ValueError(f"node field {name!r} of shape {a.shape}: expected {shape} (Scalar) or "
+                     f"{(*shape, 2)} (Vector)")
 
 
 def _kept(t: float, resume_t: float) -> bool:
@@ -164,12 +220,47 @@ def read_membrane_frames(folder: Path, stem: str = DEFAULT_STEM) -> tuple[np.nda
         return np.zeros(0), np.zeros((0, 0, 0, 2))
     n_cells, n = layout.shape
     X = np.empty((len(layout.frames), n_cells, n, 2))
-    maps: dict[int, np.ndarray] = {}
+    data = _DataFiles(folder, names)
     for k, fr in enumerate(layout.frames):
-        if fr.part not in maps:
-            maps[fr.part] = np.memmap(folder / names.data_name(fr.part), dtype="u1", mode="r")
-        X[k] = maps[fr.part][fr.seek:fr.seek + fr.nbytes].view("<f8").reshape(n_cells, n, 2)
+        X[k] = data.block(fr.part, fr.seek, n_cells * n * 2).reshape(n_cells, n, 2)
     return np.array([fr.t for fr in layout.frames]), X
+
+
+class _DataFiles:
+    """The data parts of a series, memory-mapped on first use."""
+
+    def __init__(self, folder: Path, names: SeriesNames):
+        self.folder, self.names, self.maps = folder, names, {}
+
+    def block(self, part: int, seek: int, count: int) -> np.ndarray:
+        """`count` float64 from byte `seek` of data part `part`."""
+        if part not in self.maps:
+            self.maps[part] = np.memmap(self.folder / self.names.data_name(part), dtype="u1",
+                                        mode="r")
+        return self.maps[part][seek:seek + 8 * count].view("<f8")
+
+
+def read_node_fields(folder: Path, stem: str = DEFAULT_STEM) -> dict[str, np.ndarray]:
+    """The per-node fields of a run folder's series `stem`, by name, at the frames of
+    read_membrane_frames: (n_frames, n_cells, N) for a Scalar, (n_frames, n_cells, N, 2) for a
+    Vector; NaN in a frame that lacks the field.  {} for a series without fields (the particle
+    outlines, runs from before the fields, frames.npy folders)."""
+    folder, names = Path(folder), series_names(stem)
+    xml = folder / names.xml
+    layout = _scan(xml, names) if xml.exists() else None
+    if layout is None or not layout.frames:
+        return {}
+    n_cells, n = layout.shape
+    data, out = _DataFiles(folder, names), {}
+    for k, fr in enumerate(layout.frames):
+        for f in fr.fields:
+            block = data.block(f.part, f.seek, n_cells * n * f.components)
+            a = block.reshape(n_cells, n) if f.components == 1 else \
+                block.reshape(n_cells, n, 3)[..., :2]
+            if f.name not in out:
+                out[f.name] = np.full((len(layout.frames), *a.shape), np.nan)
+            out[f.name][k] = a
+    return out
 
 
 class MembraneSeries:
@@ -222,7 +313,7 @@ class MembraneSeries:
         self._shape, self.n_frames, self._part = layout.shape, len(layout.frames), last.part
         self._remove_data_files(keep_upto=last.part)
         self._bin = open(self.folder / self.names.data_name(last.part), "r+b")
-        self._bin.truncate(last.seek + last.nbytes)
+        self._bin.truncate(last.data_end())
         self._bin.seek(0, 2)
         self._xml = open(self.folder / self.names.xml, "r+b")
         self._tail = last.end
@@ -248,29 +339,40 @@ class MembraneSeries:
         self._write_tail("")
 
     # -- writing ------------------------------------------------------------------------------
-    def write(self, t: float, X: np.ndarray) -> None:
-        """Append the frame X (n_cells, N, 2) at time t."""
+    def write(self, t: float, X: np.ndarray,
+              fields: Mapping[str, np.ndarray] | None = None) -> None:
+        """Append the frame X (n_cells, N, 2) at time t, with the per-node `fields` by name
+        (each (n_cells, N): Scalar, or (n_cells, N, 2): Vector; None or {}: none)."""
         if not self.root:
             return
         X = np.asarray(X)
         if X.ndim != 3 or X.shape[2] != 2:
             raise ValueError(f"{self.names.stem} frame of shape {X.shape}: expected "
                              "(n_cells, N, 2)")
-        if self._shape is None:
-            self._open_new(X.shape[:2])
-        elif X.shape[:2] != self._shape:
+        if self._shape is not None and X.shape[:2] != self._shape:
             raise ValueError(f"{self.names.stem} frame of shape {X.shape}: this series has "
                              f"{self._shape[0]} cells of {self._shape[1]} nodes")
-        if self._bin.tell() > MAX_SEEK:
-            self._bin.close()
+        blocks = [np.ascontiguousarray(X, dtype="<f8").reshape(-1, 2),
+                  *(_field_block(name, a, X.shape[:2]) for name, a in (fields or {}).items())]
+        if self._shape is None:
+            self._open_new(X.shape[:2])
+        if self._bin.tell() + sum(b.nbytes for b in blocks[:-1]) > MAX_SEEK:
+            self._bin.close()  # the frame's last block would start past what Xdmf3 can seek
             self._part += 1
             self._bin = open(self.folder / self.names.data_name(self._part), "wb")
-        seek = self._bin.tell()
-        self._bin.write(np.ascontiguousarray(X, dtype="<f8").tobytes())
+        data = self.names.data_name(self._part)
+        seeks = []
+        for b in blocks:
+            seeks.append(self._bin.tell())
+            self._bin.write(b.tobytes())
+        attributes = "".join(ATTRIBUTE.format(
+            name=name, kind="Scalar" if b.shape[1] == 1 else "Vector", seek=seek, data=data,
+            dims=f"{len(b)}" if b.shape[1] == 1 else f"{len(b)} 3")
+            for name, b, seek in zip(fields or {}, blocks[1:], seeks[1:]))
         n_cells, n = self._shape
         self._pending.append(self.names.frame.format(
-            t=float(t), nodes=n + 1, cells=n_cells, points=n_cells * n, seek=seek,
-            data=self.names.data_name(self._part)))
+            t=float(t), nodes=n + 1, cells=n_cells, points=n_cells * n, seek=seeks[0],
+            data=data, attributes=attributes))
         self.n_frames += 1
 
     def _write_tail(self, lines: str) -> None:

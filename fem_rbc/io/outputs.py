@@ -12,6 +12,7 @@ from fem_rbc.analysis.steady import SteadyState, detect_steady
 from fem_rbc.io.checkpoint import save_checkpoint
 from fem_rbc.io.progress import Progress
 from fem_rbc.membrane import diagnostics as dg
+from fem_rbc.membrane.node_fields import node_fields
 from fem_rbc.particles.geometry import outline
 from fem_rbc.simulation import SimState, Simulation
 from fem_rbc.timing import Timer
@@ -126,8 +127,12 @@ class PolylineSink:
         """The polylines (n_rings, N, 2) of state s."""
         raise NotImplementedError
 
+    def node_fields(self, s: SimState) -> dict[str, np.ndarray]:
+        """Per-node fields of the frame, by name ((n_rings, N) or (n_rings, N, 2)); none here."""
+        return {}
+
     def write(self, s: SimState) -> None:
-        self.series.write(s.flow.t, self.frame(s))
+        self.series.write(s.flow.t, self.frame(s), self.node_fields(s))
 
     def flush(self) -> None:
         self.series.flush()
@@ -137,10 +142,27 @@ class PolylineSink:
 
 
 class MembraneSink(PolylineSink):
-    """Membrane polylines to membranes.xdmf."""
+    """Membrane polylines to membranes.xdmf, with the node fields of membrane_node_fields."""
 
     def frame(self, s: SimState) -> np.ndarray:
         return np.concatenate([m.X for m in membranes(s)])
+
+    def node_fields(self, s: SimState) -> dict[str, np.ndarray]:
+        return membrane_node_fields(s)
+
+
+def membrane_node_fields(s: SimState) -> dict[str, np.ndarray]:
+    """fem_rbc.membrane.node_fields of every membrane node of state s, cells in the order of
+    MembraneSink.frame: ``force`` is the force each node exerts on the fluid at these positions
+    (eq. 2.12, plus the repulsion between bodies where the scene has one), the F that the
+    explicit coupling spreads."""
+    if s.bodies is None:
+        return {}
+    per = [node_fields(b.X, b.params, force=F.reshape(b.X.shape))
+           for b, F in zip(s.bodies.bodies, s.bodies.body_forces()) if b.kind == "membrane"]
+    if not per:
+        return {}
+    return {k: np.concatenate([d[k] for d in per]) for k in per[0]}
 
 
 class ParticleOutlineSink(PolylineSink):

@@ -336,3 +336,184 @@ def test_legacy_frames_are_membranes_only(tmp_path):
 def test_bad_stem_is_refused(tmp_path, stem):
     with pytest.raises(ValueError, match="series stem"):
         MembraneSeries(tmp_path, stem=stem)
+
+
+# -- per-node fields ---------------------------------------------------------------------------
+
+def _fields(X: np.ndarray, seed: int = 11) -> list[dict[str, np.ndarray]]:
+    """Per frame: a Vector "force" (n_cells, N, 2) and two Scalars (n_cells, N)."""
+    rng = np.random.default_rng(seed)
+    shape = X.shape[1:3]
+    return [{"force": rng.standard_normal((*shape, 2)), "spring_strain": rng.standard_normal(shape),
+             "curvature": 1e-300 * rng.standard_normal(shape)} for _ in range(len(X))]
+
+
+def _write_fields(folder: Path, t, X, F, flush_every: int = 1) -> MembraneSeries:
+    s = MembraneSeries(folder)
+    for k in range(len(t)):
+        s.write(float(t[k]), X[k], F[k])
+        if (k + 1) % flush_every == 0:
+            s.flush()
+    return s
+
+
+@pytest.mark.parametrize("max_seek", [mm.MAX_SEEK, 3000])  # 3000: frames of 1344 bytes, 3 files
+def test_node_fields_are_node_attributes_of_each_frame(tmp_path, monkeypatch, max_seek):
+    """What ParaView reads: one Attribute per field, Center="Node", its DataItem the node count
+    long (a Vector padded to 3 components with 0), pointing at the values written."""
+    monkeypatch.setattr(mm, "MAX_SEEK", max_seek)
+    t, X = _frames(5, seed=12)
+    F = _fields(X)
+    _write_fields(tmp_path, t, X, F, flush_every=2).close()
+    grids = ET.parse(tmp_path / "membranes.xdmf").getroot().find("Domain/Grid").findall("Grid")
+    assert len(grids) == len(t)
+    seeks = []
+    for k, g in enumerate(grids):
+        attrs = g.findall("Attribute")
+        assert [a.get("Name") for a in attrs] == ["force", "spring_strain", "curvature"]
+        assert [a.get("AttributeType") for a in attrs] == ["Vector", "Scalar", "Scalar"]
+        assert all(a.get("Center") == "Node" for a in attrs)
+        items = [a.find("DataItem") for a in attrs]
+        assert [it.get("Dimensions") for it in items] == [f"{N_CELLS * N} 3", f"{N_CELLS * N}",
+                                                          f"{N_CELLS * N}"]
+        force = _dataitem_array(tmp_path, items[0])
+        assert np.array_equal(force[:, :2], F[k]["force"].reshape(-1, 2))
+        assert not force[:, 2].any()
+        for name, it in zip(["spring_strain", "curvature"], items[1:]):
+            assert _dataitem_array(tmp_path, it).tobytes() == F[k][name].tobytes()
+        geo = g.find("Geometry/DataItem")
+        assert {it.text for it in items} == {geo.text}  # the frame's data file
+        assert np.array_equal(_dataitem_array(tmp_path, geo), X[k].reshape(-1, 2))
+        seeks += [int(it.get("Seek")) for it in [geo, *items]]
+    assert max(seeks) <= max_seek  # Xdmf3 reads Seek as a 32-bit int
+    n_files = len({g.find("Geometry/DataItem").text for g in grids})
+    assert n_files == (1 if max_seek > 10**6 else 3)
+    t2, X2 = read_membrane_frames(tmp_path)
+    assert t2.tobytes() == t.tobytes() and X2.tobytes() == X.tobytes()
+    back = mm.read_node_fields(tmp_path)
+    assert list(back) == ["force", "spring_strain", "curvature"]
+    for name, a in back.items():
+        assert a.tobytes() == np.stack([f[name] for f in F]).tobytes()
+
+
+@pytest.mark.parametrize("max_seek", [mm.MAX_SEEK, 3000])
+def test_resume_with_node_fields_matches_the_uninterrupted_series(tmp_path, monkeypatch,
+                                                                  max_seek):
+    monkeypatch.setattr(mm, "MAX_SEEK", max_seek)
+    t, X = _frames(9, seed=13)
+    F = _fields(X)
+    _write_fields(tmp_path / "ref", t, X, F, flush_every=3).close()
+    run = tmp_path / "killed"
+    s = _write_fields(run, t[:8], X[:8], F[:8], flush_every=3)  # checkpoints after 3 and 6
+    s._bin.flush()
+    del s  # killed after frame 8's data, before its line reached the XML
+    resumed = MembraneSeries(run, resume_t=float(t[5]))
+    assert resumed.n_frames == 6
+    for k in range(6, 9):
+        resumed.write(float(t[k]), X[k], F[k])
+    resumed.close()
+    assert _files(run) == _files(tmp_path / "ref")
+    assert mm.read_node_fields(run)["force"].tobytes() == \
+        np.stack([f["force"] for f in F]).tobytes()
+
+
+def test_old_series_without_fields_reads_and_resumes_with_fields(tmp_path):
+    """A run from before the node fields: read as before, no fields; resumed by the current
+    code, the new frames carry fields and the old ones read as NaN."""
+    t, X = _frames(5, seed=14)
+    F = _fields(X)
+    _write(tmp_path, t[:3], X[:3]).close()
+    no_fields = _files(tmp_path)
+    assert mm.read_node_fields(tmp_path) == {}
+    assert b"<Attribute" not in no_fields["membranes.xdmf"]
+    s = MembraneSeries(tmp_path, resume_t=float(t[2]))
+    for k in (3, 4):
+        s.write(float(t[k]), X[k], F[k])
+    s.close()
+    t2, X2 = read_membrane_frames(tmp_path)
+    assert t2.tobytes() == t.tobytes() and X2.tobytes() == X.tobytes()
+    back = mm.read_node_fields(tmp_path)
+    assert np.isnan(back["force"][:3]).all() and np.isnan(back["spring_strain"][:3]).all()
+    assert back["force"][3:].tobytes() == np.stack([F[3]["force"], F[4]["force"]]).tobytes()
+    assert mm.read_node_fields(tmp_path / "nothing") == {}
+
+
+def test_bad_node_fields_are_refused_before_anything_is_written(tmp_path):
+    s = MembraneSeries(tmp_path)
+    X = np.zeros((2, 5, 2))
+    with pytest.raises(ValueError, match="expected \\(2, 5\\) \\(Scalar\\)"):
+        s.write(0.0, X, {"f": np.zeros((2, 4))})
+    with pytest.raises(ValueError, match="node field name"):
+        s.write(0.0, X, {"a b": np.zeros((2, 5))})
+    assert not tmp_path.exists() or not list(tmp_path.iterdir())
+    s.write(0.0, X, {"f": np.zeros((2, 5, 2))})
+    with pytest.raises(ValueError, match="Vector"):
+        s.write(1.0, X, {"f": np.zeros((2, 5, 3))})
+    s.close()
+    assert len(read_membrane_frames(tmp_path)[0]) == 1
+
+
+def test_vtk_xdmf_reader_loads_the_node_fields(tmp_path):
+    vtk = pytest.importorskip("vtk")
+    if not hasattr(vtk, "vtkXdmfReader"):
+        pytest.skip("this vtk has no vtkXdmfReader")
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    t, X = _frames(3, seed=15)
+    F = _fields(X)
+    _write_fields(tmp_path, t, X, F).close()
+    r = vtk.vtkXdmfReader()
+    r.SetFileName(str(tmp_path / "membranes.xdmf"))
+    r.UpdateInformation()
+    for k in [2, 0, 1]:
+        r.UpdateTimeStep(t[k])
+        pd = r.GetOutputDataObject(0).GetPointData()
+        force = vtk_to_numpy(pd.GetArray("force"))
+        assert force.shape == (N_CELLS * N, 3) and not force[:, 2].any()
+        assert np.array_equal(force[:, :2], F[k]["force"].reshape(-1, 2))
+        strain = vtk_to_numpy(pd.GetArray("spring_strain"))
+        assert np.array_equal(strain.ravel(), F[k]["spring_strain"].ravel())
+
+
+class _Push:
+    """An interaction that pushes every node by a fixed force (stands in for the repulsion)."""
+
+    def __init__(self, f):
+        self.f = np.asarray(f, dtype=float)
+
+    def forces(self, bodies):
+        return [np.broadcast_to(self.f, b.markers.shape) for b in bodies]
+
+
+def test_membrane_sink_writes_the_node_fields_of_the_spread_force(tmp_path):
+    """membranes.xdmf of a run: the fields of fem_rbc.membrane.node_fields, two membrane bodies
+    in the frame's cell order; the force is each node's share of BodySet.forces(), the F that
+    is spread to the fluid (here the spring force plus an interaction's)."""
+    from fem_rbc.bodies import BodySet
+    from fem_rbc.bodies.membrane import SpringMembrane
+    from fem_rbc.flow.model import FlowState
+    from fem_rbc.io.outputs import MembraneSink
+    from fem_rbc.membrane import model
+    from fem_rbc.membrane.node_fields import FIELD_NAMES, node_fields
+    from fem_rbc.membrane.shapes import place_many, reference_shape
+    from fem_rbc.simulation import SimState
+
+    n = 24
+    p = model.params_for_ring(n, 2.8, 0.7, 50.0, 0.5, 1e4)
+    X = place_many(reference_shape(0.7, n=n), [[5.0, 5.0], [15.0, 4.0], [25.0, 6.0]],
+                   [10.0, 20.0, 30.0]) * 1.01
+    a, b = SpringMembrane(X[:2], p), SpringMembrane(X[2:], p.with_(k_l=20.0))
+    bodies = BodySet((a, b), _Push([0.25, -1.0]))
+    s = SimState(FlowState(1.5, 3, np.zeros(1), np.zeros(1)), bodies)
+    with MembraneSeries(tmp_path) as series:
+        MembraneSink(series).write(s)
+    back = mm.read_node_fields(tmp_path)
+    assert list(back) == list(FIELD_NAMES)
+    assert np.array_equal(read_membrane_frames(tmp_path)[1][0], X)
+    assert np.array_equal(back["force"][0].reshape(-1, 2), bodies.forces())
+    spring = np.concatenate([model.membrane_forces(X[:2], p),
+                             model.membrane_forces(X[2:], p.with_(k_l=20.0))])
+    assert np.array_equal(back["force"][0], spring + np.array([0.25, -1.0]))
+    ref = [node_fields(a.X, a.params), node_fields(b.X, b.params)]
+    for name in FIELD_NAMES[1:]:
+        assert np.array_equal(back[name][0], np.concatenate([r[name] for r in ref]))
