@@ -1,8 +1,9 @@
-"""The Richardson extrapolation and grid-convergence index of postprocess/converged_angle.py on
-sequences with a known limit and order."""
+"""The three refinement series of postprocess/converged_angle.py and the reference built from
+them (Richardson extrapolation and GCI of fem_rbc.analysis.convergence)."""
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -11,18 +12,78 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "postprocess"))
 import converged_angle as ca  # noqa: E402
 
-
-@pytest.mark.parametrize("p", [0.8, 1.0, 2.0])
-def test_richardson_recovers_limit_and_order(p):
-    """theta(h) = 22 + 3 h^p on h = 1, 1.5, 2.25: the order and the limit exactly, and the
-    GCI is 1.25 times the true error of the finest run."""
-    theta = [22.0 + 3.0 * (1.5 ** k) ** p for k in range(3)]
-    r = ca.richardson(theta)
-    assert r["monotone"] and r["order"] == pytest.approx(p, rel=1e-12)
-    assert r["extrapolated_deg"] == pytest.approx(22.0, abs=1e-12)
-    assert r["gci_deg"] == pytest.approx(1.25 * 3.0, rel=1e-12)
+from fem_rbc import units  # noqa: E402
 
 
-def test_oscillating_sequence_has_no_extrapolation():
-    r = ca.richardson([22.0, 22.3, 22.1])
-    assert not r["monotone"] and r["extrapolated_deg"] is None and r["gci_deg"] is None
+def _value(case, key: str) -> float:
+    cell = next(s for s in case.sets if s.startswith("cells="))
+    return float(re.search(rf"{key}: ([0-9.e+-]+)", cell).group(1))
+
+
+def test_series_share_their_middle_run_and_refine_by_1p5():
+    g = ca.series()
+    assert g["grid"][1].name == g["N"][1].name == g["dt"][1].name == "ppu60_N114_dt5"
+    for name, key in (("grid", "ppu"), ("N", "N"), ("dt", "dt_us")):
+        v = [c.params[key] for c in g[name]]
+        fine_first = v[::-1] if name == "dt" else v  # coarse value = larger step
+        lo, mid, hi = sorted(fine_first)
+        assert mid / lo == pytest.approx(1.5, rel=0.01) and hi / mid == pytest.approx(1.5,
+                                                                                     rel=0.01)
+    assert [c.params["ppu"] for c in g["grid"]] == [90, 60, 40]  # finest first
+    assert [c.params["dt_us"] for c in g["dt"]] == sorted(c.params["dt_us"] for c in g["dt"])
+
+
+def test_membrane_series_keeps_grid_dt_and_continuum_moduli():
+    """The N series: one grid and dt, N finest first, and k_b, k_l the continuum multiples of
+    each N (B = k_b l0 / 4 and k_l / l0 those of the 76-node cell)."""
+    ns = ca.series()["N"]
+    assert [c.params["N"] for c in ns] == [171, 114, 76]
+    assert {c.params["ppu"] for c in ns} == {60} and {c.params["dt_us"] for c in ns} == {5.0}
+    for c in ns:
+        kbm, klm = units.continuum_multiples(c.params["N"])
+        assert _value(c, "k_b_multiple") == pytest.approx(kbm, rel=1e-12)
+        assert _value(c, "k_l_multiple") == pytest.approx(klm, rel=1e-12)
+        assert _value(c, "n_nodes") == c.params["N"]
+
+
+def _series(limit, c, p):
+    return [limit + c * (1.5 ** k) ** p for k in range(3)]
+
+
+def test_reference_adds_middle_run_errors_in_quadrature():
+    """grid: 22 + 3 h^1 (GCI 3.75); N: order 2, GCI at its middle run 1.25 * 0.4 * 1.5^2; dt
+    oscillating, so its spread (0.3) stands for its error.  The uncertainty is their
+    quadrature."""
+    res = {"grid": ca.extrapolate(_series(22.0, 3.0, 1.0)),
+           "N": ca.extrapolate(_series(22.5, 0.4, 2.0)),
+           "dt": ca.extrapolate([22.0, 22.3, 22.1])}
+    ref = ca.reference(res)
+    assert ref["angle_deg"] == pytest.approx(22.0, abs=1e-12)
+    assert ref["error_N_middle_deg"] == pytest.approx(1.25 * 0.4 * 1.5 ** 2, rel=1e-12)
+    assert ref["error_dt_middle_deg"] == pytest.approx(0.3, rel=1e-12)
+    assert ref["uncertainty_deg"] == pytest.approx((3.75 ** 2 + 1.125 ** 2 + 0.09) ** 0.5,
+                                                   rel=1e-12)
+
+
+def test_diverging_membrane_series_contributes_its_spread():
+    """As the measured N series: monotone, but the differences grow with refinement (p < 0):
+    no extrapolation, and its spread enters the uncertainty."""
+    res = {"grid": ca.extrapolate(_series(22.0, 3.0, 1.0)),
+           "N": ca.extrapolate([22.837, 22.815, 22.8135]),
+           "dt": ca.extrapolate(_series(22.8, 0.001, 2.0))}
+    n = res["N"]
+    assert n["monotone"] and not n["converging"] and n["order"] < 0
+    assert n["extrapolated"] is None and n["gci"] is None
+    ref = ca.reference(res)
+    assert ref["error_N_middle_deg"] == pytest.approx(0.0235, rel=1e-9)
+    assert ref["uncertainty_deg"] == pytest.approx(
+        (3.75 ** 2 + 0.0235 ** 2 + (1.25 * 0.001 * 2.25) ** 2) ** 0.5, rel=1e-9)
+
+
+def test_missing_run_gives_no_extrapolation_and_no_reference():
+    res = {k: ca.extrapolate([22.0, None, 22.5]) for k in ("grid", "N", "dt")}
+    assert res["grid"]["extrapolated"] is None
+    assert ca.reference(res)["angle_deg"] is None
+    res["grid"] = ca.extrapolate(_series(22.0, 3.0, 1.0))  # a missing N run: no error bar
+    ref = ca.reference(res)
+    assert ref["angle_deg"] == pytest.approx(22.0) and ref["uncertainty_deg"] is None
