@@ -9,7 +9,7 @@ Three refinement series, each of three runs with a constant refinement ratio r =
 * grid: 40, 60, 90 points per 10 um with the membrane refined along (N = 76, 114, 171: the
   marker spacing stays at l0/h = 0.93) and the continuum moduli fixed (k_b and k_l multiples of
   fem_rbc.units.continuum_multiples), dt = 5 us;
-* membrane: N = 76, 114, 171 at 60 points per 10 um (l0/h = 1.40, 0.93, 0.62), the continuum
+* membrane: N = 76, 114, 171 at 60 points per 10 um (l0/h = 1.39, 0.93, 0.62), the continuum
   moduli fixed, dt = 5 us;
 * time step: dt = 10/3, 5 and 7.5 us (r = 1.5) at 60 points per 10 um, N = 114.
 

@@ -89,7 +89,7 @@ def runs(sps: float, wall_strain: float) -> dict[str, sr.Run]:
 
 def approach(strain: np.ndarray, yc: np.ndarray) -> dict:
     """Exponential approach rate to the centre line and the half-distance strain (docstring)."""
-    d = np.abs(yc - sr.H / 2)
+    d = sr.centre_distance(yc)
     d0 = d[0]
     res = {"k_per_strain": None, "fit_to_strain": None, "gamma_half": None}
     if d0 < 0.5 or len(d) < 3:  # a centre start has no approach
@@ -97,7 +97,7 @@ def approach(strain: np.ndarray, yc: np.ndarray) -> dict:
     close = np.nonzero(d <= d0 / 4)[0]
     end = int(close[0]) if close.size else len(d) - 1
     sel = slice(0, max(end, 2) + 1)
-    k = -np.polyfit(strain[sel], np.log(np.maximum(d[sel], 1e-6)), 1)[0]
+    k = sr.exp_rate(strain[sel], d[sel])
     half = np.nonzero(d <= d0 / 2)[0]
     if half.size and half[0] > 0:
         i = int(half[0])

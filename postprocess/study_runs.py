@@ -234,6 +234,17 @@ def run_row(r: Result) -> dict:
             "area_drift": s.get("area_drift")}
 
 
+def centre_distance(yc: np.ndarray) -> np.ndarray:
+    """The cell's distance from the centre line, d = |y_c - H/2| [um]."""
+    return np.abs(np.asarray(yc, dtype=float) - H / 2)
+
+
+def exp_rate(strain: np.ndarray, d: np.ndarray) -> float:
+    """k of d = d0 exp(-k gamma): least squares on ln d against the wall strain gamma (d is
+    floored at 1e-6 um)."""
+    return float(-np.polyfit(strain, np.log(np.maximum(d, 1e-6)), 1)[0])
+
+
 def closed(X: np.ndarray) -> np.ndarray:
     return np.vstack([X, X[:1]])
 

@@ -1,0 +1,183 @@
+"""A converged reference with an error bar for the centre-line approach rate of one cell in
+plane Poiseuille flow (s* 0.9, 1 k_b, u_max 1.8 cm/s, released at y = 3 um with theta0 = 0).
+
+    python postprocess/converged_migration.py [--out results/converged_migration] [--jobs 1]
+                                              [--plot-only]
+
+The runs are cases/poiseuille_ns_vs_stokes.yaml (stationary Stokes, implicit coupling,
+Taylor-Hood, H = 10 um) on a shorter periodic channel, 50 um instead of 100, for WALL_STRAIN =
+15 units of the wall strain gamma = G t (G = 4 u_max / H = 7200/s).  The approach rate k:
+d(gamma) = |y_c - H/2| ~ exp(-k gamma), ln d fitted by least squares on a fixed window of
+strain, WINDOW = [2, 15] (after the release transient, before the cell nears the centre line),
+ln d interpolated linearly onto the strains 2, 2.1, ..., 15 so that every run is fitted on the
+same points whatever its time step; k G is the rate per ms.
+
+Three refinement series, each of three runs with a constant refinement ratio r = 1.5:
+
+* grid: 32, 48, 72 points per 10 um with the membrane refined along (N = 60, 90, 135: the
+  marker spacing stays at l0/h = 0.94) and the continuum moduli of the 76-node 1 k_b cell fixed
+  (fem_rbc.units.continuum_multiples; Ca = 6.55), 0.01 units of wall strain per step;
+* membrane: N = 60, 90, 135 at 48 points per 10 um, the continuum moduli fixed;
+* time step: 0.01 / 1.5, 0.01 and 0.015 units of wall strain per step at 48 points, N = 90.
+
+Richardson, GCI and the reference's uncertainty as in postprocess/converged_angle.py
+(fem_rbc.analysis.convergence): the grid series' k*, with its GCI and the N and dt series'
+errors at their middle runs in quadrature (the GCI there, or the spread of the three runs for
+a series that does not converge); a series that is not monotone, or whose differences grow
+with refinement, gets no extrapolation.  The runs go through fem_rbc's sweep engine
+(resumable); the 7 take 4 min one at a time on a 2-core machine (0.014 s/step at 48 points per
+10 um, 0.06 s/step at 72).  Writes docs/converged_migration.csv (the runs and the three
+extrapolations) and docs/converged_migration.png.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import study_runs as sr  # noqa: E402
+
+from fem_rbc import units  # noqa: E402
+from fem_rbc.analysis.convergence import combined, middle_error, richardson  # noqa: E402
+
+CASE = sr.ROOT / "cases" / "poiseuille_ns_vs_stokes.yaml"
+R = 1.5
+U_MAX = 1.8  # cm/s
+LENGTH_UM = 50.0
+Y0, THETA0, S_STAR = 3.0, 0.0, 0.9
+WALL_STRAIN = 15.0
+WINDOW = (2.0, 15.0)
+FIT_STEP = 0.1  # strain spacing of the fit points
+GRIDS = ((72, 135), (48, 90), (32, 60))  # (points per 10 um, N), finest first: l0/h = 0.94
+N_NODES = (135, 90, 60)  # the membrane series at GRIDS[1]'s grid
+SPS = (0.01 / R, 0.01, 0.01 * R)  # wall strain per step, finest first
+MIDDLE = (GRIDS[1][0], GRIDS[1][1], SPS[1])
+
+
+def run(ppu: int, n: int, sps: float) -> sr.Run:
+    kbm, klm = units.continuum_multiples(n)
+    cell = (f"cells=[{{s_star: {S_STAR}, center_um: [{LENGTH_UM / 2}, {Y0}], "
+            f"angle_deg: {THETA0}, n_nodes: {n}, k_b_multiple: {kbm!r}, "
+            f"k_l_multiple: {klm!r}}}]")
+    sets = [f"channel.length_um={LENGTH_UM}", f"channel.points_per_10um={ppu}", cell,
+            "flow.model=stokes", f"flow.u_max_cm_s={U_MAX}", "output.fields=false"]
+    sets += sr.time_sets(U_MAX, sps, WALL_STRAIN, output_every=max(1, round(0.05 / sps)))
+    name = f"ppu{ppu}_N{n}_sps{sps:.4g}"
+    return sr.Run(name, CASE, {"ppu": ppu, "N": n, "strain_per_step": sps}, sets)
+
+
+def series() -> dict[str, list[sr.Run]]:
+    """The three series, each finest run first."""
+    return {"grid": [run(p, n, SPS[1]) for p, n in GRIDS],
+            "N": [run(GRIDS[1][0], n, SPS[1]) for n in N_NODES],
+            "dt": [run(*GRIDS[1], s) for s in SPS]}
+
+
+def approach_rate(strain: np.ndarray, yc: np.ndarray, window: tuple[float, float] = WINDOW,
+                  step: float = FIT_STEP) -> float | None:
+    """k of |y_c - H/2| ~ exp(-k gamma), fitted on ``window`` of the wall strain (ln d
+    interpolated onto its points ``step`` apart); None when the run does not cover it."""
+    strain = np.asarray(strain, dtype=float)
+    lo, hi = window
+    if strain[0] > lo + 1e-9 or strain[-1] < hi - 1e-6:
+        return None
+    g = np.linspace(lo, hi, round((hi - lo) / step) + 1)
+    ln_d = np.interp(g, strain, np.log(np.maximum(sr.centre_distance(yc), 1e-6)))
+    return sr.exp_rate(g, np.exp(ln_d))
+
+
+def extrapolate(k: list[float | None]) -> dict:
+    if None in k:
+        return {"order": None, "extrapolated": None, "gci": None, "monotone": False,
+                "converging": False, "spread": None}
+    return richardson(k, R)
+
+
+def reference(res: dict) -> dict:
+    k, u = combined(res["grid"], [res["N"], res["dt"]], R)
+    G_ms = sr.wall_shear_rate_per_us(U_MAX) * 1e3
+    return {"k_per_strain": k, "uncertainty": u,
+            "k_per_ms": None if k is None else k * G_ms,
+            "uncertainty_per_ms": None if u is None else u * G_ms,
+            "error_N_middle": middle_error(res["N"], R),
+            "error_dt_middle": middle_error(res["dt"], R)}
+
+
+def plot(rows: list[dict], res: dict, curves: dict, path: Path) -> None:
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.6))
+    for ax, name, x_of, xlabel in (
+            (axes[0], "grid", lambda r: 10.0 / r["ppu"], "grid step h [um] (N with it)"),
+            (axes[1], "N", lambda r: 100.0 / r["N"], "100 / N (48 points per 10 um)"),
+            (axes[2], "dt", lambda r: r["strain_per_step"],
+             "wall strain per step (48 points, N 90)")):
+        rs = [r for r in rows if r["series"] == name and r["k_per_strain"] is not None]
+        ax.plot([x_of(r) for r in rs], [r["k_per_strain"] for r in rs], "o-", label="fem_rbc")
+        x = res[name]
+        if x["extrapolated"] is not None:
+            ax.errorbar([0.0], [x["extrapolated"]], yerr=[x["gci"]], fmt="s", color="k",
+                        capsize=4, label=f"Richardson, p = {x['order']:.2f}, ± GCI")
+        elif len(rs) == 3:
+            ax.set_title("monotone but not converging (p = {:.2f}): no extrapolation".format(
+                x["order"]) if x["monotone"] else "not monotone: no extrapolation", fontsize=8)
+        if rs:
+            ax.set(xlim=(-0.02 * max(x_of(r) for r in rs) - 1e-9, None))
+        ax.set(xlabel=xlabel, ylabel="approach rate k [1/strain]")
+        ax.legend(fontsize=8)
+    ax = axes[3]
+    for name, (g, d) in curves.items():
+        ax.semilogy(g, d, lw=1, label=name)
+    ax.axvspan(*WINDOW, color="0.9", zorder=0)
+    ax.set(xlabel="wall strain G t", ylabel="|y_c - H/2| [um]", title="fit window shaded")
+    ax.title.set_fontsize(8)
+    ax.legend(fontsize=6)
+    ref = res["reference"]
+    fig.suptitle(f"s* 0.9, 1 k_b, u_max 1.8 cm/s, 50 um channel: k = {ref['k_per_strain']:.4f} "
+                 f"± {ref['uncertainty']:.4f} per unit wall strain" if ref["uncertainty"]
+                 is not None else "no converged reference", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sr.basic_parser(__doc__, "converged_migration").parse_args(argv)
+    groups = series()
+    if not args.plot_only:
+        runs = list({r.name: r for rs in groups.values() for r in rs}.values())
+        sr.launch_all(runs, args.out, args.jobs, force=False)  # finest grid first
+    rows, res, curves = [], {}, {}
+    G_ms = sr.wall_shear_rate_per_us(U_MAX) * 1e3
+    for name, rs in groups.items():
+        ks = []
+        for r in rs:
+            x = sr.read(r, args.out)
+            k = None if x is None else approach_rate(x.cells["strain"], x.cells["yc"])
+            ks.append(k)
+            row = {"series": name, "name": r.name, **r.params, "k_per_strain": k,
+                   "k_per_ms": None if k is None else k * G_ms}
+            if x is not None:
+                row.update(yc_final=float(x.cells["yc"][-1]), **sr.run_row(x))
+                curves[r.name] = (x.cells["strain"], sr.centre_distance(x.cells["yc"]))
+            rows.append(row)
+        res[name] = extrapolate(ks)
+    res["reference"] = ref = reference(res)
+    for name in groups:
+        rows.append({"series": f"{name} extrapolation", **res[name]})
+    rows.append({"series": "reference", **ref})
+    args.docs.mkdir(parents=True, exist_ok=True)
+    sr.write_csv(args.docs / "converged_migration.csv", rows)
+    plot(rows, res, curves, args.docs / "converged_migration.png")
+    for name in groups:
+        print(f"{name}: {res[name]}")
+    print(f"reference: {ref}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
