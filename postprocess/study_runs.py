@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fem_rbc.analysis.measures import centre_distance, exp_rate  # noqa: F401
 from fem_rbc.analysis.plots import read_table
 from fem_rbc.io.run_folder import read_summary
 from fem_rbc.report.common import poiseuille_time_sets as time_sets  # noqa: F401

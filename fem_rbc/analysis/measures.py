@@ -22,12 +22,23 @@ PROMINENCE_UM = 0.02  # turning points smaller than this are noise
 SETTLED = 0.1  # a cell within 10 % of its release offset over the last fifth has settled
 
 
+def centre_distance(yc: np.ndarray, H: float = H_CHANNEL) -> np.ndarray:
+    """The cell's distance from the centre line, d = |y_c - H/2| [um]."""
+    return np.abs(np.asarray(yc, dtype=float) - H / 2)
+
+
+def exp_rate(strain: np.ndarray, d: np.ndarray) -> float:
+    """k of d = d0 exp(-k gamma): least squares on ln d against the wall strain gamma (d is
+    floored at 1e-6 um)."""
+    return float(-np.polyfit(strain, np.log(np.maximum(d, 1e-6)), 1)[0])
+
+
 def approach(strain: np.ndarray, yc: np.ndarray, H: float = H_CHANNEL) -> dict:
     """Exponential approach to the centre line, |y_c - H/2| ~ exp(-k G t) (§3.2): k per unit
     of wall strain fitted (least squares on the logarithm) from the release until the offset
     has fallen to a quarter (or the end), and the strain at which it has halved.  A cell
     released within 0.5 um of the centre line has no approach (None)."""
-    d = np.abs(yc - H / 2)
+    d = centre_distance(yc, H)
     d0 = d[0]
     res = {"k_per_strain": None, "fit_to_strain": None, "gamma_half": None}
     if d0 < 0.5 or len(d) < 3:  # a centre start has no approach
@@ -35,7 +46,7 @@ def approach(strain: np.ndarray, yc: np.ndarray, H: float = H_CHANNEL) -> dict:
     close = np.nonzero(d <= d0 / 4)[0]
     end = int(close[0]) if close.size else len(d) - 1
     sel = slice(0, max(end, 2) + 1)
-    k = -np.polyfit(strain[sel], np.log(np.maximum(d[sel], 1e-6)), 1)[0]
+    k = exp_rate(strain[sel], d[sel])
     half = np.nonzero(d <= d0 / 2)[0]
     if half.size and half[0] > 0:
         i = int(half[0])
