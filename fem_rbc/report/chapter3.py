@@ -279,6 +279,9 @@ def snaking_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     nums = [(f"{m}", f"{o[m]['verdict']}; amplitude kept per period "
              f"{fmt(o[m]['ratio_last_period'], '', 3)}, period {fmt(o[m]['period_strain'], '', 1)}"
              f" strain units, {o[m]['periods_seen']:.1f} periods seen") for m in c]
+    n = min(len(v["yc"]) for v in c.values())
+    gap = float(np.max(np.abs(c["navier_stokes"]["yc"][:n] - c["stokes"]["yc"][:n])))
+    nums.append(("largest |y_c(Navier–Stokes) − y_c(Stokes)|", f"{gap:.3f} µm"))
     ok = o["navier_stokes"]["verdict"] == "snakes" and o["stokes"]["verdict"] == "damps"
     fig, (ax,) = figure(width=7)
     for m, v in c.items():
@@ -286,8 +289,11 @@ def snaking_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     ax.axhline(5.0, color="k", lw=0.5)
     ax.set(xlabel="wall strain G t", ylabel="y_c [µm]", title="§3.3: s* 0.9, 100 k_b, 54 cm/s")
     ax.legend(fontsize=8)
-    cause = ("" if ok else "the Stokes oscillation also decays slowly (README §3.3: 92 % per "
-             "period over 800 strain units at 64 points), and a reduced run sees few periods")
+    cause = ("" if ok else f"the two models stay within {gap:.2f} µm of each other over "
+             f"{o['stokes']['periods_seen']:.1f} periods: inertia (Re 3) separates them only "
+             "over many periods (postprocess/poiseuille_snaking_study.py, 100 µm at 64 points: "
+             "97.6 % kept per period under Navier–Stokes against 92.2 % under Stokes over 800 "
+             "strain units, both still swinging)")
     return Finding("reproduced" if ok else "differs", nums,
                    f"Navier–Stokes {o['navier_stokes']['verdict']}, Stokes "
                    f"{o['stokes']['verdict']} (rule: ≥ 90 % kept per period snakes)", cause,

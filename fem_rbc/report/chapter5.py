@@ -160,7 +160,9 @@ def lambda_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
                    if worst is not None else "no λ_eff within the curve",
                    "" if ok else "resolution: the 4h-wide Peskin kernel smears the core over "
                    "most of the gap to the membrane, so it drags the membrane more than a sharp "
-                   "one would (README §5.2)", save(fig, figdir / "lambda_eff.png"))
+                   "one would (README §5.2); and confinement: the dissertation notes that a "
+                   "closer wall steepens the drop, and its fit is from 30 × 50 µm",
+                   save(fig, figdir / "lambda_eff.png"))
 
 
 register(Study(
