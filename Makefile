@@ -6,7 +6,7 @@ APT    := python3-dolfinx python3-dolfinx-mpc python3-gmsh python3-pytest python
           python3-scipy openmpi-bin
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup run test test-slow test-mpi lint bench clean
+.PHONY: setup run test test-slow test-mpi lint bench report clean
 
 setup: $(STAMP)
 
@@ -31,6 +31,9 @@ test-slow: setup  ## long validation runs
 
 test-mpi: setup
 	mpirun --allow-run-as-root -n 2 $(PY) -m pytest -q -x tests/flow tests/ib tests/coupling
+
+report: setup  ## the quick validation report (about 15 min on 2 cores): results/report/index.html
+	$(VENV)/bin/fem-rbc report --out results/report --quick --jobs 2
 
 lint: setup
 	$(VENV)/bin/ruff check fem_rbc tests benchmarks
