@@ -11,6 +11,7 @@ from pathlib import Path
 
 from fem_rbc.report.study import Finding, Study
 
+VERDICTS_ORDER = ("reproduced", "differs", "incomplete", "not run")
 BADGE = {"reproduced": "#2e7d32", "differs": "#c62828", "incomplete": "#ef6c00",
          "not run": "#757575"}
 
@@ -35,10 +36,14 @@ class Header:
     version: str
 
 
-def _intro(h: Header) -> str:
-    mode = "quick (`--quick`: reduced runs)" if h.quick else "full"
+def _intro(h: Header, entries: list[Entry]) -> str:
+    mode = "A quick (`--quick`: reduced runs)" if h.quick else "A full"
+    counts = ", ".join(f"{n} {v}" for v in VERDICTS_ORDER
+                       if (n := sum(e.finding.verdict == v for e in entries)))
     return (f"{mode} report, made in {h.wall_s / 60:.1f} min on {h.machine}, {h.date}, "
-            f"fem_rbc {h.version}.")
+            f"fem_rbc {h.version}: {len(entries)} studies, {counts}. Each verdict follows a "
+            "rule written in fem_rbc/report/chapter*.py before any run; the numbers are "
+            "fem_rbc's, the statements the dissertation's.")
 
 
 def _summary_rows(entries: list[Entry]) -> list[tuple[str, str, str, str]]:
@@ -61,7 +66,7 @@ def _figure_ref(study: Study) -> str:
 
 
 def markdown(h: Header, entries: list[Entry], out: Path) -> str:
-    lines = [f"# {h.title}", "", _intro(h), "",
+    lines = [f"# {h.title}", "", _intro(h, entries), "",
              "| section | figure | study | verdict |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | [{c}](#{e.study.key}) | **{d}** |"
               for (a, b, c, d), e in zip(_summary_rows(entries), entries)]
@@ -122,7 +127,7 @@ def html_page(h: Header, entries: list[Entry]) -> str:
     rows = "".join(f'<tr><td>{esc(a)}</td><td>{esc(b)}</td><td><a href="#{e.study.key}">'
                    f"{esc(c)}</a></td><td>{_badge(d)}</td></tr>"
                    for (a, b, c, d), e in zip(_summary_rows(entries), entries))
-    body = [f"<h1>{esc(h.title)}</h1>", f"<p>{esc(_intro(h))}</p>",
+    body = [f"<h1>{esc(h.title)}</h1>", f"<p>{esc(_intro(h, entries))}</p>",
             "<table><tr><th>section</th><th>figure</th><th>study</th><th>verdict</th></tr>"
             f"{rows}</table>"]
     for e in entries:
