@@ -31,7 +31,7 @@ from pathlib import Path
 
 from fem_rbc.config import ConfigError
 from fem_rbc.report import chapter3, chapter4, chapter5  # noqa: F401  (fill the registry)
-from fem_rbc.report.runs import plan_runs, results_of, run_all
+from fem_rbc.report.runs import plan_runs, results_of, reusable, run_all
 from fem_rbc.report.study import REGISTRY, Finding, Study
 from fem_rbc.report.write import Entry, Header, write_all
 
@@ -83,13 +83,16 @@ def build(out: Path, quick: bool, jobs: int, only: list[str] | None = None,
           f"({'quick' if quick else 'full'}), {jobs} at a time, in {out}", file=stream,
           flush=True)
     t0 = time.perf_counter()
+    reused = reusable(plan, out / "runs")
     run_all(plan, out / "runs", jobs, stream=stream)
     entries = [_entry(st, plan[st.key], out / "runs", out / "figures") for st in studies]
     from fem_rbc import __version__
 
+    walls = {h: wall or 0.0 for e in entries for h, _, _, wall in e.runs.values()}
     header = Header("fem_rbc validation report", quick, time.perf_counter() - t0,
                     f"{platform.machine()}, {os.cpu_count()} cores",
-                    datetime.date.today().isoformat(), __version__)
+                    datetime.date.today().isoformat(), __version__, n_runs, reused,
+                    sum(walls.values()))
     paths = write_all(header, entries, out)
     for e in entries:
         print(f"  {e.study.section:<10} {e.study.key:<22} {e.finding.verdict}", file=stream)

@@ -18,6 +18,7 @@ from fem_rbc import config as cfgmod
 from fem_rbc.config import ConfigError
 from fem_rbc.report.study import RunResult, RunSpec, Study, read_result
 from fem_rbc.sweep import Sweep, SweepCase, run_sweep
+from fem_rbc.sweep import plan as plan_of
 
 CASES = Path(fem_rbc.__file__).resolve().parent.parent / "cases"
 
@@ -66,6 +67,12 @@ def sweep_of(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path) ->
                             base=case_path(unique[h])) for h in order)
     first = cases[0].base if cases else CASES / "demo_shear.yaml"
     return Sweep(first, runs_dir, cases)
+
+
+def reusable(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path) -> int:
+    """How many of the distinct runs are already done (the sweep engine will skip them)."""
+    sweep = sweep_of(plan, runs_dir)
+    return sum(plan_of(c, sweep) is None for c in sweep.cases)
 
 
 def run_all(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path, jobs: int,

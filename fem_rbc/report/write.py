@@ -34,15 +34,20 @@ class Header:
     machine: str
     date: str
     version: str
+    n_runs: int = 0
+    reused: int = 0
+    run_wall_s: float = 0.0  # the runs' own wall times, summed
 
 
 def _intro(h: Header, entries: list[Entry]) -> str:
     mode = "A quick (`--quick`: reduced runs)" if h.quick else "A full"
     counts = ", ".join(f"{n} {v}" for v in VERDICTS_ORDER
                        if (n := sum(e.finding.verdict == v for e in entries)))
+    reuse = f", {h.reused} of them reused from an earlier report" if h.reused else ""
     return (f"{mode} report, made in {h.wall_s / 60:.1f} min on {h.machine}, {h.date}, "
-            f"fem_rbc {h.version}: {len(entries)} studies, {counts}. Each verdict follows a "
-            "rule written in fem_rbc/report/chapter*.py before any run; the numbers are "
+            f"fem_rbc {h.version} ({h.n_runs} runs{reuse}; their own wall times add up to "
+            f"{h.run_wall_s / 60:.1f} min): {len(entries)} studies, {counts}. Each verdict "
+            "follows a rule written in fem_rbc/report/chapter*.py before any run; the numbers are "
             "fem_rbc's, the statements the dissertation's.")
 
 
