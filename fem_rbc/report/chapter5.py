@@ -96,10 +96,11 @@ def angle_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     fig, (ax,) = figure()
     for s in stars:
         ks = sorted(k for k in tt if k[0] == s)
-        ax.plot([k[1] for k in ks], [tt[k] for k in ks], "o-", label=f"fem_rbc s* {s:g}")
-        lam = np.linspace(1, max(k[1] for k in ks) if ks else 2, 30)
+        (line,) = ax.plot([k[1] for k in ks], [tt[k] for k in ks], "o-",
+                          label=f"fem_rbc s* {s:g}")
+        lam = np.linspace(1, max(k[1] for k in tt), 30)
         ax.plot(lam, [theory.keller_skalak_angle_for_reduced_area(s, x) or np.nan for x in lam],
-                "--", lw=1, label=f"Keller–Skalak s* {s:g}")
+                "--", lw=1, color=line.get_color(), label=f"Keller–Skalak s* {s:g}")
     ax.set(xlabel="λ", ylabel="θ [deg]", title="§5.1: θ against λ")
     ax.legend(fontsize=7)
     return Finding("reproduced" if ok else "differs", nums,
@@ -148,7 +149,7 @@ def lambda_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
         nums.append((f"Φ {phi:g}", f"θ {fmt(a, '°')}, λ_eff {fmt(le)} (eq. 5.5: {fit:.3f})"))
         if le is not None:
             rel.append(le / fit - 1)
-            ax.plot(phi, le, "o", color="tab:blue")
+            ax.plot(phi, le, "o", color="tab:blue", label=f"fem_rbc, Φ {phi:g}")
     ph = np.linspace(0, 0.4, 30)
     ax.plot(ph, theory.effective_viscosity_ratio(ph), "k--", lw=1, label="eq. 5.5")
     ax.set(xlabel="Φ", ylabel="λ_eff", title="§5.2: effective viscosity ratio")
