@@ -1,15 +1,20 @@
 """Speed against accuracy for the shear cell of the default demo (s* = 0.7, 500/s, Ca = 0.455,
 R0/w = 0.4, 28 x 14 um periodic channel): steady inclination angle, its error against a
 reference run, and the wall time to reach the steady angle within 0.5 deg, over the time step,
-the grid, the membrane resolution N, the transfer kernel and the flow element.
+the grid, the membrane resolution N, the transfer kernel, the flow element and the coupling
+scheme (implicit, krylov, explicit Euler).
 
 Every run keeps the continuum moduli of the dissertation's 76-node cell, the bending modulus
 ``B = k_b l0 / 4`` (so Ca) and the stretch modulus ``k_l / l0`` (eqs. 2.9-2.10): a ring of ``N``
 nodes gets ``k_b_multiple ~ N/76`` and ``k_l_multiple ~ 76/N``
 (:func:`fem_rbc.units.continuum_multiples`); ``k_s`` is unchanged. The grid study refines the
 membrane with the grid so that the marker spacing stays below the grid step (``l0/h = 0.93``):
-ppu 20 / N 38, 40 / 76, 60 / 114 and the reference 80 / 152. The time-step, kernel and element
-runs are at ppu 40 / N 76; ppu 40 with N 38 and N 152 is the membrane-only pair.
+ppu 20 / N 38, 30 / 57, 40 / 76, 60 / 114 and the reference 80 / 152. The time-step, kernel and
+element runs are at ppu 40 / N 76; ppu 40 with N 38 and N 152 is the membrane-only pair.
+Explicit Euler runs at about half its linear step limit
+(:func:`fem_rbc.stability.explicit_dt_for_case`) at 20 / 38 and 30 / 57, next to the implicit
+runs of the same grid; 40 / 76 would take about 465 000 steps (30 min on a 2-core VM). krylov
+runs at 40 / 76 and 5 us, next to the dense implicit step.
 
 The reference uses dt = 5 us: at ppu 40 / N 76 the steady angle moved by 3e-4 deg between
 dt = 2 and 5 us (previous results), 1000 times less than the grid effects measured here, and the
@@ -18,7 +23,8 @@ same at the finer membrane and at the reference's resolution.
 
     python benchmarks/speed_accuracy.py --out results/speed_accuracy \
         > benchmarks/results/speed_accuracy.jsonl
-    python benchmarks/speed_accuracy.py --out results/speed_accuracy --plot-only
+    python benchmarks/speed_accuracy.py --out results/speed_accuracy --plot-only \
+        --store benchmarks/results/speed_accuracy.jsonl
 
 One JSON line per run (with N, l0/h, the stiffness multiples and Ca); the chart is
 speed_accuracy.png in --out (copy it to docs/): the error against the converged reference of
@@ -73,6 +79,14 @@ RUNS: list[tuple[str, int, int, dict]] = [
     ("implicit ppu40 fe", 40, 76, {"ib.kernel": "fe"}),
     ("p1_iso_p2 ppu40 dt2", 40, 76, {"flow.element": "p1_iso_p2"}),
     ("check ppu80 N152 dt2", 80, 152, {}),  # the reference's resolution at dt = 2 us
+    ("implicit ppu30 N57 dt2", 30, 57, {}),
+    ("krylov ppu40 dt5", 40, 76, {**DT5, "ib.scheme": "krylov"}),
+    # explicit Euler at about half its linear step limit (explicit_dt_for_case: 0.067 us at
+    # 20/38, 0.045 us at 30/57); one sample every 100 us as at dt = 2 us
+    ("explicit ppu20 N38 dt0.032", 20, 38,
+     {"ib.scheme": "euler", "time.dt_ms": 3.2e-5, "time.output_every": 3125}),
+    ("explicit ppu30 N57 dt0.02", 30, 57,
+     {"ib.scheme": "euler", "time.dt_ms": 2e-5, "time.output_every": 5000}),
 ]
 
 
@@ -130,10 +144,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="results/speed_accuracy")
     ap.add_argument("--plot-only", action="store_true")
     ap.add_argument("--only", nargs="*")
+    ap.add_argument("--store", help="the runs to append to and plot (default OUT/runs.jsonl)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    store = out / "runs.jsonl"
+    store = Path(args.store) if args.store else out / "runs.jsonl"
     if not args.plot_only:
         for label, ppu, n, over in RUNS:
             if args.only and label not in args.only:
@@ -146,18 +161,50 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-#: one line per knob: (name, labels from the cheapest to the dearest setting)
+#: one line per knob: (name, labels from the cheapest to the dearest setting, or several such
+#: segments drawn alike, style: "implicit", "explicit" or "scheme")
 KNOBS = (
-    ("grid, N with it (20/38 ... 80/152)", ("implicit ppu20 N38 dt2", "implicit ppu40 dt2",
-                                            "implicit ppu60 N114 dt2", "check ppu80 N152 dt2")),
+    ("grid, N with it (20/38 ... 80/152)",
+     ("implicit ppu20 N38 dt2", "implicit ppu30 N57 dt2", "implicit ppu40 dt2",
+      "implicit ppu60 N114 dt2", "check ppu80 N152 dt2"), "implicit"),
     ("time step (10, 5, 2 us)", ("implicit ppu40 dt10", "implicit ppu40 dt5",
-                                 "implicit ppu40 dt2")),
+                                 "implicit ppu40 dt2"), "implicit"),
     ("membrane N at 40 points (38, 76, 152)", ("implicit ppu40 N38", "implicit ppu40 dt2",
-                                               "implicit ppu40 N152")),
+                                               "implicit ppu40 N152"), "implicit"),
     ("kernel (roma3, peskin4, cosine4, fe)", ("implicit ppu40 roma3", "implicit ppu40 dt2",
-                                              "implicit ppu40 cosine4", "implicit ppu40 fe")),
-    ("element (Taylor-Hood, P1-iso-P2)", ("implicit ppu40 dt2", "p1_iso_p2 ppu40 dt2")),
+                                              "implicit ppu40 cosine4", "implicit ppu40 fe"),
+     "implicit"),
+    ("element (Taylor-Hood, P1-iso-P2)", ("implicit ppu40 dt2", "p1_iso_p2 ppu40 dt2"),
+     "implicit"),
+    ("explicit Euler, grid (20/38, 30/57; dt 0.032, 0.02 us)",
+     ("explicit ppu20 N38 dt0.032", "explicit ppu30 N57 dt0.02"), "explicit"),
+    ("coupling scheme at equal grid (implicit - Euler, implicit - krylov)",
+     (("implicit ppu20 N38 dt2", "explicit ppu20 N38 dt0.032"),
+      ("implicit ppu30 N57 dt2", "explicit ppu30 N57 dt0.02"),
+      ("implicit ppu40 dt5", "krylov ppu40 dt5")), "scheme"),
+    ("krylov at 40/76, 5 us", ("krylov ppu40 dt5",), "krylov"),
 )
+#: matplotlib keywords of each style: a marker per implicit knob, in KNOBS order
+#: (explicit in the grid line's colour, the scheme pairs joined in grey)
+STYLES = {"implicit": {"ls": "-", "ms": 5},
+          "explicit": {"ls": "--", "color": "C0", "marker": "o", "mfc": "none", "ms": 7,
+                       "mew": 1.5},
+          "scheme": {"ls": ":", "lw": 1.2, "color": "0.35"},
+          "krylov": {"ls": "none", "marker": "*", "ms": 12, "mfc": "none", "mew": 1.2,
+                     "color": "k"}}
+
+
+def segments(labels: tuple) -> list[tuple[str, ...]]:
+    """A knob's labels as a list of segments: one tuple of labels, or a tuple of such tuples."""
+    return [tuple(seg) for seg in labels] if labels and not isinstance(labels[0], str) \
+        else [tuple(labels)]
+
+
+def knob_labels() -> set[str]:
+    """Every label some knob draws."""
+    return {lb for _, labels, _ in KNOBS for seg in segments(labels) for lb in seg}
+
+
 CONVERGED = Path(__file__).resolve().parent.parent / "docs" / "converged_angle.csv"
 
 
@@ -206,14 +253,25 @@ def plot(store: Path, path: Path) -> None:
         r = rows[label]
         return r["wall_time_s"], abs(r["steady_angle_deg"] - theta)
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    fig, ax = plt.subplots(figsize=(8.5, 5.4))
     ax.axhspan(0.05, unc, color="0.9", label=f"within the reference's ± {unc:.2f} deg")
-    for (name, labels), mk in zip(KNOBS, "osD^v"):
-        have = [lb for lb in labels if lb in rows]
-        xs, ys = zip(*(point(lb) for lb in have))
-        ax.plot(xs, ys, mk + "-", label=name, ms=5)
-    front = pareto([(*point(lb), lb) for lb in rows if lb in {x for _, k in KNOBS for x in k}])
-    ax.plot([p[0] for p in front], [p[1] for p in front], "k:", lw=1.2, label="Pareto front")
+    markers = iter("osD^v")
+    for name, labels, style in KNOBS:
+        kw = dict(STYLES[style])
+        if style == "implicit":
+            kw["marker"] = next(markers)
+        first = True
+        for seg in segments(labels):
+            have = [lb for lb in seg if lb in rows]
+            if not have:
+                continue
+            xs, ys = zip(*(point(lb) for lb in have))
+            line, = ax.plot(xs, ys, label=name if first else None, **kw)
+            kw.setdefault("color", line.get_color())  # the segments of a knob alike
+            first = False
+    front = pareto([(*point(lb), lb) for lb in rows if lb in knob_labels()])
+    ax.plot([p[0] for p in front], [p[1] for p in front], color="k", ls=(0, (1, 3)), lw=2.0,
+            alpha=0.6, label="Pareto front")
     ax.set_xscale("log")
     ax.set_yscale("log")
     plain = FuncFormatter(lambda v, _: f"{v:g}")
@@ -222,14 +280,14 @@ def plot(store: Path, path: Path) -> None:
         axis.set_major_formatter(plain)
         axis.set_minor_formatter(some)
     ax.set_ylim(0.05, 4.0)
-    ax.set(xlabel="wall time to the steady angle [s] (2-core VM)",
+    ax.set(xlabel="wall time to the steady angle [s] (2-core VM, shared with another job)",
            ylabel="|steady angle - converged reference| [deg]",
-           title=f"demo cell, implicit coupling; reference {theta:.2f} ± {unc:.2f} deg "
-                 "(docs/converged_angle.png)")
+           title="demo cell: implicit (solid), explicit Euler (dashed), krylov (star)\n"
+                 f"reference {theta:.2f} ± {unc:.2f} deg (docs/converged_angle.png)")
     ax.title.set_fontsize(9)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
 
 
 if __name__ == "__main__":
