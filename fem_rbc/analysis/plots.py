@@ -204,6 +204,21 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def periodic_copies(ring: np.ndarray, L: float) -> list[np.ndarray]:
+    """A closed ring (N, 2) in a channel periodic in x with period L, drawn whole: its nodes
+    made continuous (each within L/2 of node 0), its centroid moved into [0, L), and a copy
+    shifted by -L or +L where it crosses x = L or x = 0 (drawing x mod L node by node would
+    join the two halves across the channel)."""
+    x = ring[:, 0] - L * np.round((ring[:, 0] - ring[0, 0]) / L)
+    x = x - L * np.floor(x.mean() / L)
+    out = [np.c_[x, ring[:, 1]]]
+    if x.max() > L:
+        out.append(np.c_[x - L, ring[:, 1]])
+    if x.min() < 0:
+        out.append(np.c_[x + L, ring[:, 1]])
+    return out
+
+
 def render(folder: Path, frames: Frames | None = None, parts: Frames | None = None,
            width: int = 1400) -> Path:
     """Velocity magnitude of the final state with arrows of the velocity and the outlines of
@@ -230,11 +245,9 @@ def render(folder: Path, frames: Frames | None = None, parts: Frames | None = No
                     scalar_bar_args={"vertical": True, "position_x": 0.87, "position_y": 0.1,
                                      "height": 0.8, "width": 0.05})
         _add_arrows(pv, pl, grid, u, speed, h)
-        for cell in outlines:
-            x = np.mod(cell[:, 0], L)
-            pts = np.c_[x, cell[:, 1], np.full(len(x), 0.02)]
-            pts = np.vstack([pts, pts[:1]])
-            pl.add_lines(pts, color="white", width=3, connected=True)
+        for ring in (r for cell in outlines for r in periodic_copies(cell, L)):
+            pts = np.c_[ring, np.full(len(ring), 0.02)]
+            pl.add_lines(np.vstack([pts, pts[:1]]), color="white", width=3, connected=True)
         pl.view_xy()
         pl.enable_parallel_projection()
         margin = 0.03  # of the visible width, left of the channel
@@ -249,8 +262,9 @@ def render(folder: Path, frames: Frames | None = None, parts: Frames | None = No
     except Exception:  # no GL available: fall back to matplotlib
         fig, ax = plt.subplots(figsize=(10, 3))
         im = ax.imshow(speed, origin="lower", extent=(0, nx * h, 0, (ny1 - 1) * h))
-        for cell in outlines:
-            ax.plot(np.mod(cell[:, 0], nx * h), cell[:, 1], "w.", ms=2)
+        for ring in (r for cell in outlines for r in periodic_copies(cell, nx * h)):
+            ax.plot(*np.vstack([ring, ring[:1]]).T, "w-", lw=1)
+        ax.set_xlim(0, nx * h)
         fig.colorbar(im, ax=ax, label="|u| [m/s]")
         _save(fig, path)
     return path

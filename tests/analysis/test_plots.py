@@ -73,3 +73,20 @@ def test_render_draws_the_particle_outlines(tmp_path):
     y = (rows.max() - r.mean()) / (rows.max() - rows.min())  # image rows go down
     # measured 0.254 and 0.502 (the line's pixels are not evenly spread round the ellipse)
     assert abs(x - centre[0] / L) < 0.02 and abs(y - centre[1] / H) < 0.02
+
+
+def test_periodic_copies_draw_a_ring_across_the_seam_whole():
+    """A circle of radius 1 centred on the seam x = 0 of a 10 um channel, stored node by node
+    modulo L (the render used to join its halves across the channel): two whole copies, each
+    spanning 2 um, centred at x = 0 and x = 10; a ring away from the seam is left as it is."""
+    from fem_rbc.analysis.plots import periodic_copies
+
+    a = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    ring = np.c_[np.mod(np.cos(a), 10.0), 5 + np.sin(a)]
+    copies = periodic_copies(ring, 10.0)
+    assert len(copies) == 2
+    assert all(np.ptp(c[:, 0]) == pytest.approx(2.0, abs=0.01) for c in copies)
+    assert sorted(round(c[:, 0].mean(), 6) for c in copies) == [0.0, 10.0]
+    inside = np.c_[5 + np.cos(a), 5 + np.sin(a)]
+    (same,) = periodic_copies(inside, 10.0)
+    np.testing.assert_array_equal(same, inside)
