@@ -100,8 +100,12 @@ class FlowConfig:
     element: str = _f("taylor_hood", "velocity/pressure pair",
                       choices=("taylor_hood", "p1_iso_p2"))
     solver: str = _f("fast", "linear solver: fast (FFT in x, banded LU in y; the periodic "
-                     "channel's shift symmetry), mumps (sparse LDL^T) or fieldsplit (Schur "
-                     "FGMRES, flow.model stokes only)", choices=("fast", "mumps", "fieldsplit"))
+                     "channel's shift symmetry), mumps (sparse LDL^T), fieldsplit (Schur "
+                     "FGMRES, flow.model stokes only) or iterative (§2.6.2, eqs. 2.55-2.73: "
+                     "conjugate gradient on the pressure with the Cahouet-Chabard "
+                     "preconditioner mu Mp^-1 + rho/dt Ap^-1, every flow.model; the iteration "
+                     "count is independent of h and dt)",
+                     choices=("fast", "mumps", "fieldsplit", "iterative"))
     initial: str = _f("rest", "initial fluid state of unsteady_stokes, navier_stokes: rest or "
                       "steady (the cell-free drive)", choices=("rest", "steady"))
     splitting: str = _f("incremental", "navier_stokes: incremental (the diffusion step 2.31 "
@@ -430,7 +434,7 @@ def check_consistency(cfg: CaseConfig) -> None:
         # measured: the selfp Schur preconditioner does not converge in 500 iterations at
         # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
         raise ConfigError(f"flow.solver: fieldsplit supports flow.model stokes only, got "
-                          f"{cfg.flow.model}; expected flow.solver fast or mumps")
+                          f"{cfg.flow.model}; expected flow.solver fast, mumps or iterative")
     if cfg.flow.advection == "consistent" and cfg.flow.element != "taylor_hood":
         raise ConfigError(f"flow.advection: consistent needs flow.element taylor_hood, got "
                           f"{cfg.flow.element}; expected flow.advection lattice")

@@ -12,8 +12,10 @@ sparse mat-vecs and one back-substitution; no FE assembly.
 
 Parallel runs (mpirun) assemble the forms distributed over the ranks, then gather the matrices
 on rank 0, which factorises and solves; the solution is broadcast.  For the 2D channels of this
-project (<= 1e6 unknowns) a single-rank direct solve is the fastest choice; the ``fieldsplit``
-option is the iterative alternative (Schur-complement preconditioned FGMRES).
+project (<= 1e6 unknowns) a single-rank direct solve is the fastest choice; the iterative
+alternatives are ``iterative`` (the dissertation's §2.6.2: CG on the pressure with Cahouet-Chabard
+preconditioning, eqs. 2.55-2.73, fem_rbc.flow.iterative; stationary and non-stationary) and
+``fieldsplit`` (Schur-complement preconditioned FGMRES, stationary only).
 """
 
 from __future__ import annotations
@@ -31,11 +33,12 @@ from petsc4py import PETSc
 
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
 from fem_rbc.flow.fast import FastSaddle
+from fem_rbc.flow.iterative import stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, trial_test
 from fem_rbc.timing import Timer
 
-SOLVERS = ("fast", "mumps", "fieldsplit")
+SOLVERS = ("fast", "mumps", "fieldsplit", "iterative")
 
 
 @dataclass(frozen=True)
@@ -45,8 +48,11 @@ class StokesParams:
     mu: viscosity; rho: density; alpha: 0 stationary, 1 non-stationary; dt: time step (only
     used when alpha = 1); u_bottom/u_top: x-velocity of the walls y = 0 / y = H;
     body_force: constant f_p (force per volume), e.g. the Poiseuille pressure gradient.
-    solver: ``fast`` (FFT in x, banded LU in y: fem_rbc.flow.fast), ``mumps`` (sparse LDL^T) or
-    ``fieldsplit`` (Schur-complement FGMRES, stationary only; rtol its tolerance).
+    solver: ``fast`` (FFT in x, banded LU in y: fem_rbc.flow.fast), ``mumps`` (sparse LDL^T),
+    ``fieldsplit`` (Schur-complement FGMRES, stationary only) or ``iterative`` (§2.6.2: Uzawa-PCG
+    on the pressure, Cahouet-Chabard preconditioner, eqs. 2.55-2.73: fem_rbc.flow.iterative);
+    rtol: the tolerance of the two iterative ones (relative residual; for ``iterative`` the
+    preconditioned pressure residual).
     """
 
     mu: float
@@ -137,7 +143,7 @@ class StokesSolver:
             # measured: the selfp Schur preconditioner does not converge in 500 iterations at
             # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
             raise ValueError("flow.solver: fieldsplit supports flow.model = stokes only; use "
-                             "mumps for unsteady_stokes")
+                             "mumps or iterative for unsteady_stokes")
         self.spaces, self.params, self.comm = spaces, params, comm
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -150,10 +156,12 @@ class StokesSolver:
             "B": -q * ufl.div(u) * dx,
             "Mp": p * q * dx,
         }
+        if params.solver == "iterative":  # the Neumann pressure Laplacian of (2.59)/(2.69)
+            mats["Ap"] = ufl.inner(ufl.grad(p), ufl.grad(q)) * dx
         self.mat = {k: assemble_scipy(f, comm) for k, f in mats.items()}
         self.timings["assemble_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        self.ksp = self.fast = None
+        self.ksp = self.fast = self.cg = None
         if comm.rank == 0:
             self._setup_rank0()
         self.timings["factor_s"] = time.perf_counter() - t0
@@ -181,6 +189,8 @@ class StokesSolver:
         if prm.solver == "fast":
             B_full = (pressure_reduction(self.spaces, pin=False).T @ m["B"] @ red.K_u).tocsr()
             self.fast = FastSaddle(A_r, B_full, self.spaces.grid.nx, self.spaces.grid.ny)
+        elif prm.solver == "iterative":
+            self.cg = stokes_cg(self)
         else:  # a PETSc copy of the operator only for the PETSc solvers
             self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()
@@ -226,6 +236,8 @@ class StokesSolver:
         """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
         if self.fast is not None:
             return self.fast.solve(rhs_u, rhs_p)
+        if self.cg is not None:
+            return self.cg.solve(rhs_u, rhs_p)
         b = self.b.getArray()
         b[: self.n_ur] = rhs_u
         b[self.n_ur:] = rhs_p
@@ -234,6 +246,20 @@ class StokesSolver:
             reason = self.ksp.getConvergedReason()
             raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
         return self.x.getArray()
+
+    @property
+    def last_iterations(self) -> int | None:
+        """CG iterations of the last solve of ``iterative`` (rank 0), else None."""
+        return None if self.cg is None else self.cg.last_iterations
+
+    def cg_status(self) -> dict:
+        """Pressure-CG iterations of ``iterative`` (rank 0): the last solve's, the total and the
+        mean per solve; empty for the direct solvers."""
+        if self.cg is None:
+            return {}
+        n = self.cg.solves
+        return {"CG": self.cg.last_iterations, "CG_total": self.cg.total_iterations,
+                "CG_mean": self.cg.total_iterations / n if n else 0.0}
 
     def share(self, *arrays: np.ndarray) -> None:
         """Broadcast rank 0's results to every rank."""
@@ -319,8 +345,8 @@ class StokesModel:
         return self.solver.timings
 
     def status(self) -> dict:
-        """Nothing to report per step (the Lie splitting reports its advection sub-steps)."""
-        return {}
+        """The pressure-CG iterations of ``flow.solver: iterative`` (rank 0), else nothing."""
+        return self.solver.cg_status()
 
     def solve(self, load: np.ndarray | None, u_prev: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:

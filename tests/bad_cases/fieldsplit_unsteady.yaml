@@ -1,5 +1,5 @@
 # expect: flow.solver: fieldsplit supports flow.model stokes only, got unsteady_stokes
-# demo_shear, the iterative solver asked for non-stationary Stokes (it does not converge there)
+# demo_shear, the fieldsplit solver asked for non-stationary Stokes (it does not converge there)
 name: demo_shear
 channel: {length_um: 28.0, height_um: 14.0, points_per_10um: 40}
 fluid: {density_g_cm3: 1.0, viscosity_g_cm_s: 0.012}

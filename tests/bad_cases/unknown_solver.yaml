@@ -1,4 +1,4 @@
-# expect: flow.solver: 'gmres' is not allowed; expected one of fast, mumps, fieldsplit
+# expect: flow.solver: 'gmres' is not allowed; expected one of fast, mumps, fieldsplit, iterative
 # demo_shear
 name: demo_shear
 channel: {length_um: 28.0, height_um: 14.0, points_per_10um: 40}
