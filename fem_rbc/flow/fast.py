@@ -47,18 +47,23 @@ class CirculantBanded:
 
     def __init__(self, S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col: int,
                  pin_key: int | None = None, tol: float = 1e-11):
+        S = sp.csr_matrix(S)  # no copy of a CSR matrix
         self.n, self.n_col = S.shape[0], n_col
-        self.perm, self.keys = _columns(np.asarray(column), np.asarray(key), n_col)
+        column = np.asarray(column)
+        self.perm, self.keys = _columns(column, np.asarray(key), n_col)
         self.m = self.perm.shape[1]
         local = np.empty(self.n, dtype=np.int64)
         local[self.perm] = np.arange(self.m)[None, :]
-        s, a, b, v = _first_block_row(sp.coo_matrix(S), np.asarray(column), local, n_col)
-        _check_circulant(S, self.perm, s, a, b, v, tol)
+        s, a, b, v = _first_block_row(S, column, local, n_col)
+        _check_circulant(S, self.perm, column, local, s, a, b, v, tol)
         self.kl, self.ku = max(int((a - b).max()), 0), max(int((b - a).max()), 0)
         self.pin = None if pin_key is None else self._pin_index(pin_key)
-        k = np.arange(self.n_k)[:, None]
-        vals = v[None, :] * np.exp(2j * np.pi * k * s[None, :] / n_col)
-        self.blocks = BlockTridiagonal(a, b, vals, self.m, max(self.kl, self.ku, 1), self.pin)
+
+        def vals(k: np.ndarray) -> np.ndarray:  # C_s's entries in the Fourier blocks k
+            return v[None, :] * np.exp(2j * np.pi * k[:, None] * s[None, :] / n_col)
+
+        self.blocks = BlockTridiagonal(a, b, vals, self.n_k, self.m, max(self.kl, self.ku, 1),
+                                       self.pin)
         self._verify(S)
 
     @property
@@ -93,43 +98,58 @@ class CirculantBanded:
 class BlockTridiagonal:
     """Block LU of n_k block-tridiagonal complex matrices of one sparsity, batched over k.
 
-    Entry e sits at (a[e], c[e]) of every matrix with value vals[k, e]; blocks of ``bs``
-    unknowns (bs >= the half-bandwidths), the last padded with the identity.  ``pin``: row and
-    column ``pin`` of matrix k = 0 become the identity's.  Factorisation (D_L the diagonal,
-    E_L the sub-, F_L the super-diagonal blocks):
+    Entry e sits at (a[e], c[e]) of every matrix, with value vals(k)[:, e] for the wavenumbers
+    k (``vals``: a function of an index array, called on a few wavenumbers at a time, so that
+    the entries of all n_k matrices are never held at once); blocks of ``bs`` unknowns
+    (bs >= the half-bandwidths), the last padded with the identity.  ``pin``: row and column
+    ``pin`` of matrix k = 0 become the identity's.  Factorisation (D_L the diagonal, E_L the
+    sub-, F_L the super-diagonal blocks):
 
         P_0 = D_0,  P_L = D_L - E_L P_{L-1}^{-1} F_{L-1};
         y_L = P_L^{-1} b_L - (P_L^{-1} E_L) y_{L-1},   x_L = y_L - (P_L^{-1} F_L) x_{L+1}.
-    """
 
-    def __init__(self, a: np.ndarray, c: np.ndarray, vals: np.ndarray, m: int, bs: int,
+    The factors P_L^{-1}, G_L = P_L^{-1} E_L and H_L = P_L^{-1} F_L overwrite D, E and F in
+    place: the set-up holds one set of blocks."""
+
+    #: wavenumbers per chunk of the entries' transform
+    K_CHUNK = 16
+
+    def __init__(self, a: np.ndarray, c: np.ndarray, vals, n_k: int, m: int, bs: int,
                  pin: int | None = None):
         self.m, self.bs, self.nb = m, bs, -(-m // bs)
-        E, D, F = self._blocks(a, c, vals, pin)
-        P_inv = np.empty_like(D)
-        P_inv[0] = np.linalg.inv(D[0])
+        T = self._blocks(a, c, vals, n_k, pin)
+        E, D, F = T[0], T[1], T[2]
+        D[0] = np.linalg.inv(D[0])
         for L in range(1, self.nb):
-            P_inv[L] = np.linalg.inv(D[L] - E[L] @ (P_inv[L - 1] @ F[L - 1]))
-        self.P_inv, self.G, self.H = P_inv, P_inv @ E, P_inv[:-1] @ F[:-1]
+            D[L] = np.linalg.inv(D[L] - E[L] @ (D[L - 1] @ F[L - 1]))
+        for L in range(self.nb):  # G = P^-1 E, H = P^-1 F (block by block, in place)
+            E[L] = D[L] @ E[L]
+            if L < self.nb - 1:
+                F[L] = D[L] @ F[L]
+        self.P_inv, self.G, self.H = D, E, F[:-1]
 
-    def _blocks(self, a, c, vals, pin):
-        """(E, D, F), each (nb, n_k, bs, bs)."""
-        bs, nb, n_k = self.bs, self.nb, vals.shape[0]
+    def _blocks(self, a, c, vals, n_k, pin) -> np.ndarray:
+        """(E, D, F) stacked, (3, nb, n_k, bs, bs)."""
+        bs, nb = self.bs, self.nb
         la, d = a // bs, c // bs - a // bs
         if np.abs(d).max() > 1:
             raise ValueError("the band is wider than the block size")
-        if pin is not None:
-            vals = vals.copy()
-            vals[0, (a == pin) | (c == pin)] = 0.0
         flat = (((d + 1) * nb + la) * bs + a % bs) * bs + c % bs
         gather = sp.csr_matrix((np.ones(len(a)), (flat, np.arange(len(a)))),
                                shape=(3 * nb * bs * bs, len(a)))
-        T = (gather @ vals.T).T.reshape(n_k, 3, nb, bs, bs).transpose(1, 2, 0, 3, 4).copy()
+        T = np.empty((3, nb, n_k, bs, bs), dtype=complex)
+        for k0 in range(0, n_k, self.K_CHUNK):
+            ks = np.arange(k0, min(k0 + self.K_CHUNK, n_k))
+            v = vals(ks)
+            if pin is not None and k0 == 0:
+                v[0, (a == pin) | (c == pin)] = 0.0
+            T[:, :, k0:k0 + len(ks)] = (gather @ v.T).T.reshape(
+                len(ks), 3, nb, bs, bs).transpose(1, 2, 0, 3, 4)
         pad = np.arange(self.m, nb * bs) - (nb - 1) * bs
         T[1, -1][:, pad, pad] = 1.0
         if pin is not None:
             T[1, pin // bs, 0, pin % bs, pin % bs] = 1.0
-        return T[0], T[1], T[2]
+        return T
 
     def solve(self, X: np.ndarray) -> np.ndarray:
         """Solutions of the n_k systems for X of shape (n_k, m, n_rhs)."""
@@ -158,21 +178,44 @@ def _columns(column: np.ndarray, key: np.ndarray, n_col: int) -> tuple[np.ndarra
     return order, keys[0]
 
 
-def _first_block_row(S: sp.coo_matrix, column, local, n_col):
-    """(shift, local row, local column, value) of the entries of block row 0: the C_s."""
-    sel = column[S.row] == 0
-    r, c, v = S.row[sel], S.col[sel], S.data[sel]
+def _first_block_row(S: sp.csr_matrix, column, local, n_col):
+    """(shift, local row, local column, value) of the entries of block row 0: the C_s (in
+    the order of S's rows and, within a row, of its entries)."""
+    rows = np.nonzero(column == 0)[0]
+    sub = S[rows].tocoo()
+    r, c, v = rows[sub.row], sub.col, sub.data
     return (column[c] % n_col).astype(np.int64), local[r], local[c], v.astype(float)
 
 
-def _check_circulant(S, perm, s, a, b, v, tol) -> None:
-    """Refuse S unless it equals the block-circulant matrix of its first block row."""
-    n_col = perm.shape[0]
-    rows = perm[:, a].ravel()
-    cols = perm[(np.arange(n_col)[:, None] + s[None, :]) % n_col, b[None, :]].ravel()
-    S_c = sp.csr_matrix((np.tile(v, n_col), (rows, cols)), shape=S.shape)
-    scale = abs(S).max()
-    dev = abs(sp.csr_matrix(S) - S_c).max() if scale > 0 else 0.0
+def _check_circulant(S: sp.csr_matrix, perm, column, local, s, a, b, v, tol,
+                     chunk_entries: int = 1 << 18) -> None:
+    """Refuse S unless it equals the block-circulant matrix of its first block row: the
+    largest |S - S_c| over the entries of either, compared block row by block row (a few at a
+    time, never a second matrix of S's size)."""
+    n_col, m = perm.shape
+    scale = float(np.abs(S.data).max()) if S.nnz else 0.0
+    dev = 0.0
+    if scale > 0:
+        # an entry (row a of block row I, column b of block column I + s) as one key
+        ref = np.sort((s * m + a) * m + b)
+        ref_v = -v[np.argsort((s * m + a) * m + b)]
+        n_key = n_col * m * m
+        per_row = max(S.nnz // n_col, 1)
+        step = max(1, chunk_entries // per_row)
+        for I0 in range(0, n_col, step):
+            blk = perm[I0:I0 + step]  # (nc, m): the unknowns of block rows I0 ..
+            nc = blk.shape[0]
+            sub = S[blk.ravel()].tocoo()
+            row = sub.row.astype(np.int64)  # the keys exceed int32
+            I_loc, a_e = row // m, row % m
+            s_e = (column[sub.col] - I0 - I_loc) % n_col
+            keys = np.concatenate([I_loc * n_key + (s_e * m + a_e) * m + local[sub.col],
+                                   (np.arange(nc)[:, None] * n_key + ref[None, :]).ravel()])
+            diff = np.concatenate([sub.data, np.tile(ref_v, nc)])
+            order = np.argsort(keys, kind="stable")
+            keys, diff = keys[order], diff[order]
+            start = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
+            dev = max(dev, float(np.abs(np.add.reduceat(diff, start)).max()))
     if dev > tol * scale:
         raise ValueError(f"the operator is not invariant under the column shift (relative "
                          f"deviation {dev / scale:.2e}): flow.solver fast needs a uniform "
@@ -206,9 +249,10 @@ class FastSaddle:
     makes it compatible; the unpinned solution then satisfies every pinned equation, and its
     pressure shifted to p_0 = 0 is the pinned solution."""
 
-    def __init__(self, A_r: sp.spmatrix, B_full: sp.spmatrix, nx: int, ny: int):
-        self.n_ur = A_r.shape[0]
-        S = sp.bmat([[A_r, B_full.T], [B_full, None]], format="csr")
+    def __init__(self, S: sp.csr_matrix, n_ur: int, nx: int, ny: int):
+        """``S``: the unpinned operator [[A_r, B^T], [B, 0]], B with every coarse pressure node
+        (fem_rbc.flow.constraints.pressure_reduction(pin=False)); n_ur: the size of A_r."""
+        self.n_ur = n_ur
         cu, ku = velocity_layout(nx, ny)
         cp, kp = pressure_layout(nx // 2, ny // 2)
         self.solver = CirculantBanded(S, np.r_[cu, cp], np.r_[ku, kp], nx // 2, pin_key=0)

@@ -96,7 +96,8 @@ class LieNavierStokes:
         self.dt = params.dt
         self.traits = FlowTraits(stationary=False, linear=False)
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
-        self.projection = StokesSolver(spaces, proj, comm)
+        # the diffusion step (and a contrast's lag) assembles its operator from A, M and B
+        self.projection = StokesSolver(spaces, proj, comm, keep=("A", "M", "B"))
         self.diffusion = Diffusion(self.projection, params)
         self.advection = build_advection(advection, spaces, self.projection.red, cfl, comm)
         self.q_total = self.q_max = self.steps = 0

@@ -19,6 +19,7 @@ option is the iterative alternative (Schur-complement preconditioned FGMRES).
 from __future__ import annotations
 
 import time
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import dolfinx.fem
@@ -29,6 +30,7 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from fem_rbc import heap
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
 from fem_rbc.flow.fast import FastSaddle
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
@@ -36,6 +38,8 @@ from fem_rbc.flow.spaces import FlowSpaces, trial_test
 from fem_rbc.timing import Timer
 
 SOLVERS = ("fast", "mumps", "fieldsplit")
+#: what StokesSolver(keep=...) may hold after set-up
+KEEPABLE = ("A", "M", "B", "Mp", "S_r")
 
 
 @dataclass(frozen=True)
@@ -60,22 +64,62 @@ class StokesParams:
     rtol: float = 1e-10
 
 
-def _to_scipy(A: PETSc.Mat, comm: MPI.Comm) -> sp.csr_matrix | None:
-    """Gather a distributed PETSc AIJ matrix into one scipy CSR matrix on rank 0."""
+def _to_scipy(A: PETSc.Mat, comm: MPI.Comm, destroy: bool = False) -> sp.csr_matrix | None:
+    """Gather a distributed PETSc AIJ matrix into one scipy CSR matrix on rank 0.  ``destroy``:
+    free the PETSc matrix as soon as its values are copied out."""
+    n_cols = A.getSize()[1]
     indptr, indices, data = A.getValuesCSR()
+    if destroy:
+        A.destroy()
+    if comm.size == 1:  # the copies getValuesCSR made are the matrix: no stacking copy
+        return sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, n_cols))
     parts = comm.gather((indptr, indices, data), root=0)
     if comm.rank != 0:
         return None
-    blocks = [sp.csr_matrix((d, j, p), shape=(len(p) - 1, A.getSize()[1])) for p, j, d in parts]
+    blocks = [sp.csr_matrix((d, j, p), shape=(len(p) - 1, n_cols)) for p, j, d in parts]
     return sp.vstack(blocks).tocsr()
 
 
 def assemble_scipy(form, comm: MPI.Comm) -> sp.csr_matrix | None:
+    """The matrix of a bilinear form on rank 0 (None elsewhere), without the explicit zeros of
+    the blocked assembly (a vector form stores the zero couplings of the two components: half
+    the entries of a component-diagonal operator); the PETSc matrix is freed on the way."""
     A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(form))
     A.assemble()
-    out = _to_scipy(A, comm)
-    A.destroy()
+    out = _to_scipy(A, comm, destroy=True)
+    if out is not None:
+        out.eliminate_zeros()
     return out
+
+
+def saddle_matrix(A: sp.csr_matrix, B: sp.csr_matrix) -> sp.csr_matrix:
+    """[[A, B^T], [B, 0]] in CSR, the same arrays as ``sp.bmat`` makes (canonical: sorted
+    indices, no duplicates), written directly: bmat goes through COO copies of the whole
+    matrix with int64 indices (the set-up's peak at the §3.1 case).  A and B are put in
+    canonical form in place (a product of scipy matrices has unsorted indices)."""
+    A, B = A.tocsr(), B.tocsr()
+    A.sum_duplicates()
+    B.sum_duplicates()
+    Bt = B.T.tocsr()
+    n, n_p = A.shape[0], B.shape[0]
+    dA, dBt = np.diff(A.indptr), np.diff(Bt.indptr)
+    top = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(dA + dBt, out=top[1:])
+    nnz_top = int(top[-1])
+    nnz = nnz_top + B.nnz
+    itype = np.int32 if max(nnz, n + n_p) < 2**31 else np.int64
+    indices = np.empty(nnz, dtype=itype)
+    data = np.empty(nnz, dtype=np.result_type(A.dtype, B.dtype))
+    row_a = np.repeat(np.arange(n), dA)  # A's entries: first in their row of the top rows
+    pos = top[:-1][row_a] + (np.arange(A.nnz) - A.indptr[:-1][row_a])
+    indices[pos], data[pos] = A.indices, A.data
+    row_b = np.repeat(np.arange(n), dBt)  # then B^T's, shifted past A's columns
+    pos = top[:-1][row_b] + dA[row_b] + (np.arange(Bt.nnz) - Bt.indptr[:-1][row_b])
+    indices[pos], data[pos] = Bt.indices + n, Bt.data
+    del row_a, row_b, pos
+    indices[nnz_top:], data[nnz_top:] = B.indices, B.data
+    indptr = np.concatenate([top, nnz_top + B.indptr[1:].astype(np.int64)]).astype(itype)
+    return sp.csr_matrix((data, indices, indptr), shape=(n + n_p, n + n_p))
 
 
 def petsc_matrix(A: sp.csr_matrix) -> PETSc.Mat:
@@ -130,7 +174,13 @@ class StokesSolver:
     of ``params`` is added internally.
     """
 
-    def __init__(self, spaces: FlowSpaces, params: StokesParams, comm: MPI.Comm = MPI.COMM_WORLD):
+    def __init__(self, spaces: FlowSpaces, params: StokesParams, comm: MPI.Comm = MPI.COMM_WORLD,
+                 keep: Collection[str] = ()):
+        """``keep``: what the solver holds after set-up besides its factors, for the models that
+        use it (rank 0): any of the FE matrices "A" (vector Laplacian), "M" (velocity mass),
+        "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs), and "S_r", the reduced
+        saddle-point operator (scipy).  By default none is held (``mat`` is empty, ``S_r``
+        None): at the §3.1 case they would be 115 MB, the fast solver's factors 68 MB."""
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
         if params.solver == "fieldsplit" and params.alpha != 0:
@@ -138,49 +188,97 @@ class StokesSolver:
             # alpha = 1 (the Schur complement then needs Cahouet-Chabard preconditioning)
             raise ValueError("flow.solver: fieldsplit supports flow.model = stokes only; use "
                              "mumps for unsteady_stokes")
+        unknown = set(keep) - set(KEEPABLE)
+        if unknown:
+            raise ValueError(f"keep: unknown {sorted(unknown)}; choose from {KEEPABLE}")
         self.spaces, self.params, self.comm = spaces, params, comm
+        self.keep = frozenset(keep)
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
         self.red: Reduction = build_reduction(spaces, params.u_bottom, params.u_top)
-        u, v, p, q = trial_test(spaces)
-        dx = ufl.dx
-        mats = {
-            "A": ufl.inner(ufl.grad(u), ufl.grad(v)) * dx,
-            "M": ufl.inner(u, v) * dx,
-            "B": -q * ufl.div(u) * dx,
-            "Mp": p * q * dx,
-        }
-        self.mat = {k: assemble_scipy(f, comm) for k, f in mats.items()}
+        self.mat: dict[str, sp.csr_matrix] = {}
+        self.ksp = self.fast = self.S_r = self.KtM = None
+        self.c_mass = params.alpha * params.rho / params.dt
+        # one form at a time, each reduced and dropped before the next (the set-up's peak
+        # memory); rank 0 does the linear algebra, every rank the (collective) assembly
+        blocks = {"A_r": self._velocity_block(self._assemble("A"), self._assemble("M"))}
+        blocks["B_r"], blocks["B_full"] = self._pressure_block(self._assemble("B"))
+        self._pressure_weight(self._assemble("Mp"))
         self.timings["assemble_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        self.ksp = self.fast = None
         if comm.rank == 0:
-            self._setup_rank0()
+            self._factorise(blocks)
+        heap.release()  # the set-up's temporaries, before what comes next is allocated
         self.timings["factor_s"] = time.perf_counter() - t0
 
     # --- rank-0 linear algebra -------------------------------------------------------------
-    def _setup_rank0(self) -> None:
-        prm, red, m = self.params, self.red, self.mat
-        self.c_mass = prm.alpha * prm.rho / prm.dt
-        S_uu = prm.mu * m["A"] + self.c_mass * m["M"]
+    def _assemble(self, name: str) -> sp.csr_matrix | None:
+        u, v, p, q = trial_test(self.spaces)
+        forms = {
+            "A": lambda: ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx,
+            "M": lambda: ufl.inner(u, v) * ufl.dx,
+            "B": lambda: -q * ufl.div(u) * ufl.dx,
+            "Mp": lambda: p * q * ufl.dx,
+        }
+        mat = assemble_scipy(forms[name](), self.comm)
+        if name in self.keep and mat is not None:
+            self.mat[name] = mat
+        return mat
+
+    def _velocity_block(self, A: sp.csr_matrix | None, M: sp.csr_matrix | None
+                        ) -> sp.csr_matrix | None:
+        """K^T (mu A + c M) K, the wall values' load, the body force's load and K^T M (with a
+        mass term only); None off rank 0."""
+        if self.comm.rank != 0:
+            return None
+        prm, red = self.params, self.red
+        # c_mass = 0: mu A alone (adding 0 M changes no value, only stores zeros)
+        S_uu = prm.mu * A + self.c_mass * M if self.c_mass else prm.mu * A
         Kt = red.K_u.T.tocsr()
         self.Kt = Kt
-        self.KtM = (Kt @ m["M"]).tocsr()
-        A_r = (Kt @ S_uu @ red.K_u).tocsr()
-        B_r = (red.K_p.T @ m["B"] @ red.K_u).tocsr()
-        self.n_ur, self.n_pr = A_r.shape[0], B_r.shape[0]
-        S = sp.bmat([[A_r, B_r.T], [B_r, None]], format="csr")
-        self.const_u = Kt @ (S_uu @ red.g)
-        self.const_p = red.K_p.T @ (m["B"] @ red.g)
+        if self.c_mass:
+            self.KtM = (Kt @ M).tocsr()
         fb = np.zeros(self.spaces.n_u)
         fb[0::2], fb[1::2] = prm.body_force
-        self.body_load = m["M"] @ fb
-        self.p_weight = m["Mp"] @ np.ones(self.spaces.n_p)
-        self.p_weight /= self.p_weight.sum()
-        self.S_r = S  # the reduced operator (scipy), for products with it
-        if prm.solver == "fast":
-            B_full = (pressure_reduction(self.spaces, pin=False).T @ m["B"] @ red.K_u).tocsr()
-            self.fast = FastSaddle(A_r, B_full, self.spaces.grid.nx, self.spaces.grid.ny)
+        self.body_load = M @ fb
+        self.const_u = Kt @ (S_uu @ red.g)
+        return (Kt @ S_uu @ red.K_u).tocsr()
+
+    def _pressure_block(self, B: sp.csr_matrix | None
+                        ) -> tuple[sp.csr_matrix | None, sp.csr_matrix | None]:
+        """(B_r, B_full): the pinned and (fast solver only) unpinned reduced divergence."""
+        if self.comm.rank != 0:
+            return None, None
+        red = self.red
+        B_r = (red.K_p.T @ B @ red.K_u).tocsr()
+        self.const_p = red.K_p.T @ (B @ red.g)
+        B_full = None
+        if self.params.solver == "fast":
+            B_full = (pressure_reduction(self.spaces, pin=False).T @ B @ red.K_u).tocsr()
+        return B_r, B_full
+
+    def _pressure_weight(self, Mp: sp.csr_matrix | None) -> None:
+        if self.comm.rank == 0:
+            self.p_weight = Mp @ np.ones(self.spaces.n_p)
+            self.p_weight /= self.p_weight.sum()
+
+    def _factorise(self, blocks: dict) -> None:
+        """Factorise the reduced operator of ``blocks`` (A_r, B_r, B_full), which it empties:
+        each block is dropped as soon as it is used."""
+        A_r, B_r, B_full = blocks.pop("A_r"), blocks.pop("B_r"), blocks.pop("B_full")
+        self.n_ur, self.n_pr = A_r.shape[0], B_r.shape[0]
+        S = None
+        if self.params.solver != "fast" or "S_r" in self.keep:
+            S = saddle_matrix(A_r, B_r)
+        del B_r
+        if "S_r" in self.keep:
+            self.S_r = S  # the reduced operator (scipy), for products with it
+        if self.params.solver == "fast":
+            del S
+            # the unpinned operator (fem_rbc.flow.fast.FastSaddle)
+            S_full = saddle_matrix(A_r, B_full)
+            del A_r, B_full
+            self.fast = FastSaddle(S_full, self.n_ur, self.spaces.grid.nx, self.spaces.grid.ny)
         else:  # a PETSc copy of the operator only for the PETSc solvers
             self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()

@@ -135,6 +135,9 @@ class ContrastTerms:
 
     def __init__(self, spaces: FlowSpaces, base: StokesSolver, contrast: Contrast,
                  timer: Timer):
+        if contrast.mu_lhs != contrast.mu_out and base.comm.rank == 0 and "A" not in base.mat:
+            raise ValueError("the contrast's lag needs the Laplacian: StokesSolver(..., "
+                             "keep=('A',))")
         self.excess = ExcessViscosity(spaces, base.comm)
         self.base, self.contrast, self.timer = base, contrast, timer
         self.set(_nowhere)  # no bodies: mu_out everywhere
@@ -271,6 +274,9 @@ class VariableStokes(_ContrastStokes):
 
     def __init__(self, solver: StokesSolver, terms: ContrastTerms, timer: Timer,
                  u0: np.ndarray | None = None, tol: float = 1e-10):
+        if solver.comm.rank == 0 and solver.S_r is None:
+            raise ValueError("the variable-viscosity products need the reduced operator: "
+                             "StokesSolver(..., keep=('S_r',))")
         super().__init__(solver, terms, timer, u0, tol)
         self.traits = FlowTraits(stationary=solver.params.alpha == 0, linear=True,
                                  constant_viscosity=False)
@@ -332,5 +338,7 @@ def contrast_model(scheme: str, spaces: FlowSpaces, solver_params, contrast: Con
     """The model of ``scheme`` with its factorised operator (mu_L for constant_lhs, mu_out for
     variable) and the contrast's terms."""
     mu = contrast.mu_lhs if scheme == "constant_lhs" else contrast.mu_out
-    solver = StokesSolver(spaces, dataclasses.replace(solver_params, mu=mu), comm)
+    keep = (("A",) if contrast.mu_lhs != contrast.mu_out else ()) + \
+        (("S_r",) if scheme == "variable" else ())
+    solver = StokesSolver(spaces, dataclasses.replace(solver_params, mu=mu), comm, keep=keep)
     return SCHEMES[scheme](solver, ContrastTerms(spaces, solver, contrast, timer), timer, u0)

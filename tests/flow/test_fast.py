@@ -17,8 +17,8 @@ import scipy.sparse.linalg as spla
 from mpi4py import MPI
 
 from fem_rbc.analysis import theory
-from fem_rbc.flow.fast import CirculantBanded
-from fem_rbc.flow.stokes import StokesParams, StokesSolver
+from fem_rbc.flow.fast import CirculantBanded, _check_circulant, _first_block_row
+from fem_rbc.flow.stokes import StokesParams, StokesSolver, saddle_matrix
 from tests.conftest import cached_spaces
 
 COMM = MPI.COMM_WORLD
@@ -68,6 +68,65 @@ def test_circulant_refuses_a_matrix_that_is_not_shift_invariant():
     u = np.arange(n_col * m)
     with pytest.raises(ValueError, match="not invariant under the column shift"):
         CirculantBanded(S.tocsr(), u // m, u % m, n_col)
+
+
+@pytest.mark.parametrize("where", ["first", "last", "missing"])
+def test_circulant_check_in_chunks(where):
+    """The check compares a few block rows at a time: a deviation in the first or the last
+    block row, or an entry that only the first block row has, is refused whatever the chunk
+    (here one block row per chunk), and the exact matrix passes."""
+    n_col, m = 5, 6
+    S = _circulant(n_col, m, 2, seed=4)
+    u = np.arange(n_col * m)
+    local = u % m
+    perm = u.reshape(n_col, m)
+    s, a, b, v = _first_block_row(S, u // m, local, n_col)
+    _check_circulant(S, perm, u // m, local, s, a, b, v, 1e-11, chunk_entries=1)
+    bad = S.tolil()
+    if where == "missing":
+        bad[4 * m + 1, 4 * m + 1] = 0.0
+    else:
+        row = 0 if where == "first" else 4 * m + 2
+        bad[row, row] *= 1 + 1e-6
+    bad = bad.tocsr()
+    bad.eliminate_zeros()
+    if where == "first":  # the reference itself moved: every other block row deviates
+        s, a, b, v = _first_block_row(bad, u // m, local, n_col)
+    with pytest.raises(ValueError, match="not invariant under the column shift"):
+        _check_circulant(bad, perm, u // m, local, s, a, b, v, 1e-11, chunk_entries=1)
+
+
+def test_saddle_matrix_is_bmat():
+    """The directly written [[A, B^T], [B, 0]] has bmat's arrays, also for inputs with
+    unsorted indices (products of scipy matrices)."""
+    A = sp.random(40, 40, 0.1, random_state=1, format="csr")
+    A = (A @ sp.random(40, 40, 0.2, random_state=2, format="csr")).tocsr()
+    B = (sp.random(9, 40, 0.2, random_state=3, format="csr") @ A).tocsr()
+    ref = sp.bmat([[A, B.T], [B, None]], format="csr")
+    S = saddle_matrix(A, B)
+    for name in ("indptr", "indices", "data"):
+        assert np.array_equal(getattr(S, name), getattr(ref, name))
+    assert S.indices.dtype == ref.indices.dtype
+
+
+def test_solver_holds_only_its_factors():
+    """After set-up a StokesSolver keeps no full FE matrix, no reduced operator and, without
+    a mass term, no K^T M (the §3.1 case's peak memory: fem_rbc.flow.stokes); ``keep`` holds
+    what a model asks for."""
+    sp_ = cached_spaces(10.0, 5.0, 16, "taylor_hood")
+    s = StokesSolver(sp_, StokesParams(mu=MU))
+    assert s.mat == {} and s.S_r is None and s.KtM is None and s.ksp is None
+    if COMM.rank == 0:
+        assert s.fast is not None
+    kept = StokesSolver(sp_, StokesParams(mu=MU, alpha=1, dt=0.1), keep=("A", "S_r"))
+    if COMM.rank == 0:
+        assert set(kept.mat) == {"A"} and kept.S_r is not None and kept.KtM is not None
+        x = np.random.default_rng(0).standard_normal(kept.n_ur + kept.n_pr)
+        b = kept.S_r @ x  # the pinned operator the fast solver inverts
+        y = kept.back_substitute(b[: kept.n_ur], b[kept.n_ur:])
+        assert np.abs(y - x).max() <= 1e-9 * np.abs(x).max()
+    with pytest.raises(ValueError, match="keep"):
+        StokesSolver(sp_, StokesParams(mu=MU), keep=("K",))
 
 
 def _pair(element: str, **params) -> tuple[StokesSolver, StokesSolver]:
