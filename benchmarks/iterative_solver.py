@@ -52,10 +52,11 @@ def _machine() -> dict:
 
 def compare(grid: ChannelGrid, element: str, alpha: int, dt_us: float, rounds: int) -> dict:
     spaces = make_spaces(grid, element)
-    solvers = {name: StokesSolver(spaces, StokesParams(mu=MU, alpha=alpha, dt=dt_us, solver=name))
+    solvers = {name: StokesSolver(spaces, StokesParams(mu=MU, alpha=alpha, dt=dt_us, solver=name),
+                                  keep=("cg_inputs",) if name == "iterative" else ())
                for name in ("fast", "iterative")}
     t0 = time.perf_counter()
-    sparse = stokes_cg(solvers["iterative"], layout=None)
+    sparse = stokes_cg(solvers["iterative"], *solvers["iterative"].cg_inputs, layout=None)
     sparse_setup = time.perf_counter() - t0
     solve = {"fast": solvers["fast"].back_substitute,
              "iterative": solvers["iterative"].back_substitute, "iterative_sparse": sparse.solve}

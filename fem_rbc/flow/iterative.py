@@ -173,15 +173,15 @@ class CahouetChabardCG:
         return np.r_[u, p]
 
 
-def stokes_cg(solver, **kw) -> CahouetChabardCG:
-    """The CG of a StokesSolver's reduced operator (rank 0, after its set-up): A_r and B_r from
-    its saddle-point matrix, Mp and Ap (``solver.mat``, Ap assembled for ``iterative``) reduced
-    to the unpinned pressure.  ``kw``: CahouetChabardCG's options (rtol defaults to the
-    solver's params.rtol, layout to its lattice)."""
-    n_ur, S = solver.n_ur, solver.S_r
-    A_r, B_r = S[:n_ur, :n_ur], S[n_ur:, :n_ur]
+def stokes_cg(solver, A_r: sp.spmatrix, B_r: sp.spmatrix, Mp: sp.spmatrix, Ap: sp.spmatrix,
+              **kw) -> CahouetChabardCG:
+    """The CG of a StokesSolver's reduced operator (rank 0, during its set-up): its reduced
+    velocity block A_r and pinned divergence B_r, and the pressure mass Mp and Neumann
+    Laplacian Ap (full pressure dofs) reduced to the unpinned pressure.  ``kw``:
+    CahouetChabardCG's options (rtol defaults to the solver's params.rtol, layout to its
+    lattice)."""
     Kp = pressure_reduction(solver.spaces, pin=False)
-    Mp, Ap = ((Kp.T @ solver.mat[k] @ Kp).tocsr() for k in ("Mp", "Ap"))
+    Mp, Ap = ((Kp.T @ m @ Kp).tocsr() for m in (Mp, Ap))
     kw.setdefault("rtol", solver.params.rtol)
     kw.setdefault("layout", (solver.spaces.grid.nx, solver.spaces.grid.ny))
     return CahouetChabardCG(A_r, B_r, Mp, Ap, solver.params.mu, solver.c_mass, **kw)

@@ -78,14 +78,16 @@ def test_iterative_back_substitution_of_any_right_hand_side(element):
     """The pinned system for an arbitrary (rhs_u, rhs_p), against MUMPS: a pressure part that is
     not compatible (as in a Krylov preconditioner) must be absorbed by the pinned node."""
     sp_ = cached_spaces(10.0, 5.0, 16, element)
-    mumps, it = (StokesSolver(sp_, StokesParams(solver=name, **CASES["unsteady"]))
+    mumps, it = (StokesSolver(sp_, StokesParams(solver=name, **CASES["unsteady"]),
+                              keep=("cg_inputs",) if name == "iterative" else ())
                  for name in ("mumps", "iterative"))
 
     def diff():
         rng = np.random.default_rng(3)
         rhs_u, rhs_p = rng.standard_normal(it.n_ur), rng.standard_normal(it.n_pr)
         x_m = mumps.back_substitute(rhs_u, rhs_p).copy()
-        sparse = stokes_cg(it, layout=None)  # the sparse factors instead of the Fourier ones
+        # the sparse factors instead of the Fourier ones
+        sparse = stokes_cg(it, *it.cg_inputs, layout=None)
         assert it.cg.factors == {"A_r": "fft", "Mp": "fft", "Ap": "fft"}, it.cg.factors
         assert set(sparse.factors.values()) == {"sparse"}, sparse.factors
         return [float(np.abs(x - x_m).max() / np.abs(x_m).max())
@@ -97,8 +99,8 @@ def test_iterative_back_substitution_of_any_right_hand_side(element):
 def _count(solver, cahouet_chabard: bool = True) -> int:
     """CG iterations for a random velocity load (rhs_p = 0), p^0 = 0."""
     def run():
-        cg = solver.cg if cahouet_chabard else stokes_cg(solver, cahouet_chabard=False,
-                                                         max_it=1000)
+        cg = solver.cg if cahouet_chabard else stokes_cg(
+            solver, *solver.cg_inputs, cahouet_chabard=False, max_it=1000)
         cg.solve(np.random.default_rng(0).standard_normal(solver.n_ur), 0.0)
         return cg.last_iterations
     return _rank0(run)
@@ -106,7 +108,7 @@ def _count(solver, cahouet_chabard: bool = True) -> int:
 
 def _solver(ppu: int, element: str, **params) -> StokesSolver:
     return StokesSolver(cached_spaces(10.0, 5.0, ppu, element),
-                        StokesParams(mu=MU, solver="iterative", **params))
+                        StokesParams(mu=MU, solver="iterative", **params), keep=("cg_inputs",))
 
 
 @pytest.mark.parametrize("element", ELEMENTS)
