@@ -39,33 +39,15 @@ import study_runs as sr  # noqa: E402
 
 from fem_rbc.analysis.measures import cell_free_layers  # noqa: E402
 from fem_rbc.io.membranes import read_membrane_frames  # noqa: E402
+from fem_rbc.report.chapter4 import INFECTED, chain_cells  # noqa: E402
 
 CASE = sr.ROOT / "cases" / "irbc_healthy_cells.yaml"
-INFECTED = 3  # the index of the infected cell in the case
 DT_MS = 3.125e-3  # the case's step (0.025 wall strain), named so that a longer run resumes
-
-
-#: initial y of the cells: the centre line, every other cell 0.25 um off it (a chain exactly on
-#: the centre line stays there in Stokes flow, which is reversible; the dissertation's chain
-#: "eventually breaks")
-Y0 = (5.25, 4.75, 5.25, 5.0, 4.75, 5.25, 4.75, 5.25)
-
-
-def _cells(infected: bool) -> str:
-    rows = []
-    for k in range(8):
-        x, y = 5.0 + 10.0 * k, Y0[k]
-        if infected and k == INFECTED:
-            rows.append(f"{{s_star: 0.9, center_um: [{x}, {y}], angle_deg: 90.0, "
-                        "inclusion_fraction: 0.4}")
-        else:
-            rows.append(f"{{s_star: 0.481, center_um: [{x}, {y}], angle_deg: 90.0}}")
-    return "cells=[" + ", ".join(rows) + "]"
 
 
 def all_runs(end_ms: float) -> dict[str, sr.Run]:
     return {name: sr.Run(name, CASE, {"infected": inf},
-                         [_cells(inf), f"time.dt_ms={DT_MS}", f"time.end_time_ms={end_ms}"])
+                         [chain_cells(inf), f"time.dt_ms={DT_MS}", f"time.end_time_ms={end_ms}"])
             for name, inf in (("irbc", True), ("healthy", False))}
 
 

@@ -205,13 +205,20 @@ register(Study(
 
 # --- §3.2: migration to the centre line under both models -----------------------------------
 
+def _channel_run(model: str, case: str, u_max: float, k_b: float, sps: float,
+                 strain: float, every: int, quick: bool, cost: float) -> RunSpec:
+    """One cell released at y = 3 um in Poiseuille flow: a 50 um channel at 40 points per
+    10 um with --quick, 100 um at 64 otherwise; ``sps`` units of wall strain per step."""
+    L, ppu = (50.0, 40) if quick else (100.0, 64)
+    sets = (f"channel.length_um={L}", f"channel.points_per_10um={ppu}", f"flow.model={model}",
+            cell_set(0.9, (L / 2, 3.0), 0.0, k_b_multiple=k_b),
+            *poiseuille_time_sets(u_max, sps, strain, every))
+    return RunSpec(model, case, sets, cost * (3 if model == "navier_stokes" else 1))
+
+
 def _poiseuille_run(model: str, quick: bool) -> RunSpec:
-    L, ppu, strain = (50.0, 40, 15.0) if quick else (100.0, 64, 20.0)
-    sets = (f"channel.length_um={L}", f"channel.points_per_10um={ppu}",
-            f"flow.model={model}", cell_set(0.9, (L / 2, 3.0), 0.0, k_b_multiple=1.0),
-            *poiseuille_time_sets(1.8, 0.01, strain, 25))
-    cost = (1 if quick else 6) * (120 if model == "navier_stokes" else 40)
-    return RunSpec(model, "poiseuille_ns_vs_stokes.yaml", sets, cost)
+    return _channel_run(model, "poiseuille_ns_vs_stokes.yaml", 1.8, 1.0, 0.01,
+                        15.0 if quick else 20.0, 25, quick, 40 if quick else 240)
 
 
 def poiseuille_plan(quick: bool) -> list[RunSpec]:
@@ -258,12 +265,8 @@ register(Study(
 # --- §3.3: a stiff ellipse snakes under Navier-Stokes, damps under Stokes --------------------
 
 def _snake_run(model: str, quick: bool) -> RunSpec:
-    L, ppu, strain = (50.0, 40, 200.0) if quick else (100.0, 64, 400.0)
-    sets = (f"channel.length_um={L}", f"channel.points_per_10um={ppu}", f"flow.model={model}",
-            cell_set(0.9, (L / 2, 3.0), 0.0, k_b_multiple=100.0),
-            *poiseuille_time_sets(54.0, 0.04, strain, 10))
-    cost = (1 if quick else 12) * (300 if model == "navier_stokes" else 100)
-    return RunSpec(model, "poiseuille_stiff_snaking.yaml", sets, cost)
+    return _channel_run(model, "poiseuille_stiff_snaking.yaml", 54.0, 100.0, 0.04,
+                        200.0 if quick else 400.0, 10, quick, 100 if quick else 1200)
 
 
 def snaking_plan(quick: bool) -> list[RunSpec]:

@@ -138,7 +138,8 @@ Y0 = (5.25, 4.75, 5.25, 5.0, 4.75, 5.25, 4.75, 5.25)  # every other cell off the
 INFECTED = 3
 
 
-def _cells(infected: bool) -> str:
+def chain_cells(infected: bool) -> str:
+    """The --set value of §4.3's eight cells, 10 um apart; cells[3] infected if asked."""
     rows = []
     for k, y in enumerate(Y0):
         if infected and k == INFECTED:
@@ -152,7 +153,7 @@ def _cells(infected: bool) -> str:
 def healthy_plan(quick: bool) -> list[RunSpec]:
     end, dt, scheme = (10.0, 12.5e-3, "krylov") if quick else (30.0, 3.125e-3, "implicit")
     return [RunSpec("healthy", "irbc_healthy_cells.yaml",
-                    (_cells(False), f"ib.scheme={scheme}", f"time.dt_ms={dt}",
+                    (chain_cells(False), f"ib.scheme={scheme}", f"time.dt_ms={dt}",
                      f"time.end_time_ms={end}"), cost_s=150 if quick else 5500)]
 
 
@@ -207,7 +208,7 @@ register(Study(
 def bypass_plan(quick: bool) -> list[RunSpec]:
     if quick:
         return []
-    sets = (_cells(True), "time.dt_ms=3.125e-3", "time.end_time_ms=30.0")
+    sets = (chain_cells(True), "time.dt_ms=3.125e-3", "time.end_time_ms=30.0")
     return [*healthy_plan(False), RunSpec("irbc", "irbc_healthy_cells.yaml", sets, 6000)]
 
 
