@@ -43,7 +43,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from study_runs import basic_parser, write_csv  # noqa: E402
 
 from fem_rbc import units  # noqa: E402
-from fem_rbc.analysis.convergence import combined, middle_error, richardson  # noqa: E402
+from fem_rbc.analysis.convergence import (  # noqa: E402
+    combined,
+    draw_series,
+    middle_error,
+    richardson,
+)
 from fem_rbc.io.run_folder import read_summary  # noqa: E402
 from fem_rbc.sweep import Sweep, SweepCase, check_cases, run_sweep  # noqa: E402
 
@@ -101,17 +106,8 @@ def plot(rows: list[dict], res: dict, path: Path) -> None:
             (axes[1], "N", lambda r: 100.0 / r["N"], "100 / N (60 points per 10 um)"),
             (axes[2], "dt", lambda r: r["dt_us"], "time step [us] (60 points per 10 um)")):
         rs = [r for r in rows if r["series"] == name and r["angle_deg"] is not None]
-        ax.plot([x_of(r) for r in rs], [r["angle_deg"] for r in rs], "o-", label="fem_rbc")
-        x = res[name]
-        if x["extrapolated"] is not None:
-            ax.errorbar([0.0], [x["extrapolated"]], yerr=[x["gci"]], fmt="s", color="k",
-                        capsize=4, label=f"Richardson, p = {x['order']:.2f}, ± GCI")
-        elif len(rs) == 3:
-            ax.set_title("monotone but not converging (p = {:.2f}): no extrapolation".format(
-                x["order"]) if x["monotone"] else "not monotone: no extrapolation", fontsize=8)
-        ax.set(xlabel=xlabel, ylabel="steady angle [deg]", xlim=(-0.02 * max(
-            x_of(r) for r in rs) - 1e-9, None))
-        ax.legend(fontsize=8)
+        draw_series(ax, [x_of(r) for r in rs], [r["angle_deg"] for r in rs], res[name],
+                    xlabel, "steady angle [deg]")
     ref = res["reference"]
     fig.suptitle(f"demo cell s* 0.7, 500/s: reference {ref['angle_deg']:.2f} ± "
                  f"{ref['uncertainty_deg']:.2f} deg" if ref["uncertainty_deg"] is not None

@@ -45,7 +45,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import study_runs as sr  # noqa: E402
 
 from fem_rbc import units  # noqa: E402
-from fem_rbc.analysis.convergence import combined, middle_error, richardson  # noqa: E402
+from fem_rbc.analysis.convergence import (  # noqa: E402
+    combined,
+    draw_series,
+    middle_error,
+    richardson,
+)
 
 CASE = sr.ROOT / "cases" / "poiseuille_ns_vs_stokes.yaml"
 R = 1.5
@@ -118,18 +123,8 @@ def plot(rows: list[dict], res: dict, curves: dict, path: Path) -> None:
             (axes[2], "dt", lambda r: r["strain_per_step"],
              "wall strain per step (48 points, N 90)")):
         rs = [r for r in rows if r["series"] == name and r["k_per_strain"] is not None]
-        ax.plot([x_of(r) for r in rs], [r["k_per_strain"] for r in rs], "o-", label="fem_rbc")
-        x = res[name]
-        if x["extrapolated"] is not None:
-            ax.errorbar([0.0], [x["extrapolated"]], yerr=[x["gci"]], fmt="s", color="k",
-                        capsize=4, label=f"Richardson, p = {x['order']:.2f}, ± GCI")
-        elif len(rs) == 3:
-            ax.set_title("monotone but not converging (p = {:.2f}): no extrapolation".format(
-                x["order"]) if x["monotone"] else "not monotone: no extrapolation", fontsize=8)
-        if rs:
-            ax.set(xlim=(-0.02 * max(x_of(r) for r in rs) - 1e-9, None))
-        ax.set(xlabel=xlabel, ylabel="approach rate k [1/strain]")
-        ax.legend(fontsize=8)
+        draw_series(ax, [x_of(r) for r in rs], [r["k_per_strain"] for r in rs], res[name],
+                    xlabel, "approach rate k [1/strain]")
     ax = axes[3]
     for name, (g, d) in curves.items():
         ax.semilogy(g, d, lw=1, label=name)

@@ -62,3 +62,18 @@ def combined(primary: dict, others: list[dict], r: float) -> tuple[float | None,
     if None in parts:
         return primary["extrapolated"], None
     return primary["extrapolated"], math.sqrt(sum(x * x for x in parts))
+
+
+def draw_series(ax, x: list[float], q: list[float], res: dict, xlabel: str, ylabel: str) -> None:
+    """One refinement series on a matplotlib axis: the runs against their resolution x, the
+    Richardson value with its GCI at x = 0 when the series converges (else a title saying why
+    there is none)."""
+    ax.plot(x, q, "o-", label="fem_rbc")
+    if res["extrapolated"] is not None:
+        ax.errorbar([0.0], [res["extrapolated"]], yerr=[res["gci"]], fmt="s", color="k",
+                    capsize=4, label=f"Richardson, p = {res['order']:.2f}, ± GCI")
+    elif len(q) == 3:
+        ax.set_title(f"monotone but not converging (p = {res['order']:.2f}): no extrapolation"
+                     if res["monotone"] else "not monotone: no extrapolation", fontsize=8)
+    ax.set(xlabel=xlabel, ylabel=ylabel, xlim=(-0.02 * max(x, default=0.0) - 1e-9, None))
+    ax.legend(fontsize=8)
