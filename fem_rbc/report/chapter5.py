@@ -103,9 +103,12 @@ def angle_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
                 "--", lw=1, color=line.get_color(), label=f"Keller–Skalak s* {s:g}")
     ax.set(xlabel="λ", ylabel="θ [deg]", title="§5.1: θ against λ")
     ax.legend(fontsize=7)
+    ks = {k: theory.keller_skalak_angle_for_reduced_area(*k) for k in tt}
+    above = sum(ks[k] is None or tt[k] > ks[k] for k in tt)
     return Finding("reproduced" if ok else "differs", nums,
-                   "θ falls with λ and rises with s*; the cells sit above the fixed-shape theory"
-                   if ok else "a trend of the statement is not met",
+                   ("θ falls with λ and rises with s*" if ok else "a trend of the statement is "
+                    "not met") + f"; {above} of {len(tt)} tank-treading cells sit above the "
+                   "fixed-shape Keller–Skalak angle (or tank-tread where it tumbles)",
                    "" if ok else "see the numbers", save(fig, figdir / "viscosity_angle.png"))
 
 
