@@ -4,7 +4,8 @@ explicit Euler, and their growth with the number of cells.
 1. ``scene``: the §4.3 scene of Figs 4.7-4.8, eight s* = 0.481 cells in 80 x 10 um at 64 points
    per 10 um, Poiseuille at u_max = 2 cm/s, stationary Stokes.  Explicit Euler at half its step
    limit (fem_rbc.stability.explicit_dt_for_case), ``implicit`` (dense mobility) and ``krylov``
-   (GMRES on fast solves) at 3.125 us (0.025 wall strain per step, the §4.3 runs' step).  Each
+   (GMRES on fast solves) at 3.125 us (0.025 wall strain per step, the §4.3 runs' step), and
+   ``krylov`` also without its per-cell mobility cache (ib.krylov_cache false) and at 6.25 us.  Each
    scheme keeps its fastest block of steps, the blocks alternating between the schemes; the
    figure that matters is the wall time per simulated microsecond, and its ratio to explicit's.
 2. ``cells``: the same cells at 10 um spacing in channels of proportional length (1, 2, 4, 8, 16
@@ -60,21 +61,40 @@ def _blocks(steppers: dict, sizes: dict, rounds: int) -> dict:
     return best
 
 
+#: the eight-cell scene's runs: name -> (scheme, dt in us or None for explicit's, ib options)
+SCENE_RUNS = {
+    "euler": ("euler", None, {}),
+    "implicit": ("implicit", DT_LARGE_MS * 1e3, {}),
+    "krylov": ("krylov", DT_LARGE_MS * 1e3, {}),
+    "krylov_nocache": ("krylov", DT_LARGE_MS * 1e3, {"krylov_cache": False}),
+    "krylov_6.25": ("krylov", 2 * DT_LARGE_MS * 1e3, {}),
+}
+SCENE_STEPS = {"euler": 50, "implicit": 3}  # steps per block (krylov: 5)
+
+
 def scene_costs(rounds: int) -> list[dict]:
+    """Seconds per step and per simulated us of each of SCENE_RUNS, and explicit's over it."""
     dt_explicit = 0.5 * explicit_dt_for_case(cfgmod.from_dict(scene(8, "euler", 1e-5))) * 1e-3
-    dts = {"euler": dt_explicit, "implicit": DT_LARGE_MS, "krylov": DT_LARGE_MS}
-    steppers = {k: Stepper(scene(8, k, dt)) for k, dt in dts.items()}
-    best = _blocks(steppers, {"euler": 50, "implicit": 3, "krylov": 5}, rounds)
+    dts, steppers = {}, {}
+    for k, (scheme, dt_us, ib) in SCENE_RUNS.items():
+        dts[k] = dt_explicit if dt_us is None else dt_us * 1e-3
+        data = scene(8, scheme, dts[k])
+        data["ib"].update(ib)
+        steppers[k] = Stepper(data)
+    best = _blocks(steppers, {k: SCENE_STEPS.get(k, 5) for k in steppers}, rounds)
     per_us = {k: best[k] / (dts[k] * 1e3) for k in steppers}
     out = []
     for k, st in steppers.items():
-        row = {"bench": "scene", "scheme": k, "cells": 8, "grid": "80x10/64",
+        scheme, _, ib = SCENE_RUNS[k]
+        row = {"bench": "scene", "scheme": scheme, "cells": 8, "grid": "80x10/64",
                "dt_us": dts[k] * 1e3, "s_per_step": best[k], "s_per_us": per_us[k],
                "explicit_over_this_per_us": per_us["euler"] / per_us[k],
                "parts": st.timer.per_step(st.steps)}
-        if k == "krylov":
+        if scheme == "krylov":
+            row["krylov_cache"] = ib.get("krylov_cache", True)
             row["gmres_iterations_per_step"] = st.coupling.total_iterations / st.steps
             row["solves_per_step"] = st.coupling.solves / st.steps
+            row["gathers_per_step"] = sum(c.gathers for c in st.coupling.caches) / (st.steps + 5)
         out.append(row)
     return out
 
@@ -121,9 +141,9 @@ def dt_study(dts_us=(1.5625, 3.125, 6.25, 12.5), end_ms: float = 2.0) -> list[di
     ref = runs[min(dts_us)][2]
     out = []
     for dt, (res, wall, c) in runs.items():
-        out.append({"bench": "dt", "scheme": "krylov", "cells": 8, "grid": "80x10/64",
-                    "dt_us": dt, "end_ms": end_ms, "status": res.status, "wall_s": wall,
-                    "steps": res.summary.get("steps"),
+        out.append({"bench": "dt", "scheme": "krylov", "krylov_cache": True, "cells": 8,
+                    "grid": "80x10/64", "dt_us": dt, "end_ms": end_ms, "status": res.status,
+                    "wall_s": wall, "steps": res.summary.get("steps"),
                     "max_centroid_dev_um": None if c is None else float(np.abs(c - ref).max())})
     return out
 

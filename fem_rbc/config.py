@@ -205,6 +205,9 @@ class IBConfig:
                             "right-hand side", 1e-14, 1e-2)
     krylov_refresh: int = _f(1, "ib.scheme krylov: steps between gathers of each cell's "
                              "self-mobility for the preconditioner", 1, 10**6)
+    krylov_cache: bool = _f(True, "ib.scheme krylov: keep each cell's Green's-table block "
+                            "between steps, gathered again only when the cell's kernel support "
+                            "leaves it (same preconditioner to round-off)")
 
 
 @dataclass(frozen=True)

@@ -33,9 +33,9 @@ def model_advice(cfg: cfgmod.CaseConfig, re: float) -> str | None:
             "deg; benchmarks/results/ns_vs_stokes.jsonl)")
 
 
-#: measured (benchmarks/results/scaling.jsonl, 2026-12-17): per step of the dense coupling
-#: against krylov, 4 and 8 cells at 64 points per 10 um
-KRYLOV_FROM_CELLS, DENSE_8_MS, KRYLOV_8_MS = 4, 522, 187
+#: measured (benchmarks/results/scaling.jsonl, 2026-12-17): krylov is cheaper from 4 cells on;
+#: per step of the dense coupling against krylov in the 8-cell scene at 64 points per 10 um
+KRYLOV_FROM_CELLS, DENSE_8_MS, KRYLOV_8_MS = 4, 382, 102
 
 
 def coupling_advice(cfg: cfgmod.CaseConfig) -> str | None:

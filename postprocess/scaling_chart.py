@@ -29,13 +29,38 @@ STYLE = {"implicit": ("s-", "implicit (dense mobility)"), "krylov": ("o-", "kryl
 
 
 def read(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    """The rows of the results file, the latest of each run (bench, scheme, cells, grid, dt,
+    krylov cache; a krylov row without ``krylov_cache`` is from before the cache) only:
+    re-runs are appended."""
+    latest = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            if r.get("scheme") == "krylov":
+                r.setdefault("krylov_cache", False)  # the rows from before the cache
+            key = tuple(r.get(k) for k in ("bench", "scheme", "cells", "grid", "dt_us",
+                                            "krylov_cache", "end_ms"))
+            latest.pop(key, None)  # keep the order of the latest runs
+            latest[key] = r
+    return list(latest.values())
+
+
+def scene_label(r: dict) -> str:
+    """A bar's name: the scheme, and for krylov its cache and a step other than 3.125 us."""
+    name = STYLE[r["scheme"]][1].split(" (")[0].split(",")[0]
+    if r["scheme"] == "krylov" and r.get("krylov_cache") is False:
+        name += "\nno cache"
+    if r["scheme"] == "krylov" and abs(r["dt_us"] - 3.125) > 1e-9:
+        name += f"\n{r['dt_us']:.3g} µs"
+    return name
 
 
 def plot(rows: list[dict], out: Path) -> None:
     cells = [r for r in rows if r["bench"] == "cells"]
-    scene = [r for r in rows if r["bench"] == "scene"]
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 2]})
+    order = {"euler": 0, "implicit": 1, "krylov": 2}
+    scene = sorted((r for r in rows if r["bench"] == "scene"),
+                   key=lambda r: (order[r["scheme"]], r["dt_us"], bool(r.get("krylov_cache"))))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 3]})
     for scheme in ("implicit", "krylov"):
         rs = sorted((r for r in cells if r["scheme"] == scheme), key=lambda r: r["cells"])
         if rs:
@@ -51,9 +76,11 @@ def plot(rows: list[dict], out: Path) -> None:
            title="3.125 µs steps, 64 points per 10 µm")
     ax.set_xticks([1, 2, 4, 8, 16], ["1", "2", "4", "8", "16"])
     ax.legend(fontsize=8)
-    names = [STYLE[r["scheme"]][1].split(" (")[0].split(",")[0] for r in scene]
-    bx.bar(names, [r["s_per_us"] for r in scene], color=["0.6", "C0", "C1"][:len(scene)])
+    colours = {"euler": "0.6", "implicit": "C0", "krylov": "C1"}
+    bx.bar([scene_label(r) for r in scene], [r["s_per_us"] for r in scene],
+           color=[colours[r["scheme"]] for r in scene])
     bx.set_yscale("log")
+    bx.tick_params(axis="x", labelsize=8)
     for k, r in enumerate(scene):
         bx.text(k, r["s_per_us"], f"{r['s_per_us']:.3g} s\n(dt {r['dt_us']:.3g} µs)",
                 ha="center", va="bottom", fontsize=8)

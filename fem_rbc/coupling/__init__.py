@@ -30,6 +30,7 @@ def _window(cfg, bodies, grid, guards, per_cell: bool) -> int | None:
 OPTIONS = {
     "implicit": lambda cfg, *scene: {"window": _window(cfg, *scene, per_cell=False)},
     "krylov": lambda cfg, *scene: {"rtol": cfg.ib.krylov_rtol, "refresh": cfg.ib.krylov_refresh,
+                                   "cache": cfg.ib.krylov_cache,
                                    "window": _window(cfg, *scene, per_cell=True)},
 }
 

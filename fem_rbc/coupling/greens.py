@@ -80,25 +80,35 @@ class GreensTable:
         sparse W on both sides.  For a Stokes operator (stationary or not) M is symmetric
         (J = S^T, A symmetric) and the (1, 0) block is the transpose of the (0, 1) block; the
         Lie splitting's response (projection after diffusion) is not symmetric."""
-        W = W.tocsr()
-        rows = np.nonzero(np.diff(W.indptr))[0]  # lattice nodes in the kernels' support
-        Wt = W[rows].T.tocsr()  # Ws^T (M, n_s), sparse: about 16 entries per row
-        nx, S, n_d = self.nx, self.ny + 1, self.T.shape[-1]
-        i, j = rows % nx, rows // nx
-        # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, laid out (b, a) in C
-        # order (so that the gathered G^T needs no copy for the sparse product), di = i_a - i_b
+        rows, Wt = support(W)
+        return self.contract(Wt, self.gather(rows % self.nx, rows // self.nx))
+
+    @property
+    def pairs(self) -> tuple[tuple[int, int], ...]:
+        """The component pairs (c_a, c_b) that ``gather`` returns (symmetric: (1, 0) omitted)."""
+        return ((0, 0), (1, 1), (0, 1)) if self.symmetric else ((0, 0), (1, 1), (0, 1), (1, 0))
+
+    def gather(self, i: np.ndarray, j: np.ndarray) -> list[np.ndarray]:
+        """A^-1 between the lattice nodes (i, j) (n,), one (n, n) array G^T per component pair
+        of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b, laid
+        out (b, a) in C order (so that the sparse products of ``contract`` need no copy)."""
+        S, n_d = self.ny + 1, self.T.shape[-1]
+        # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, di = i_a - i_b
         itype = np.int32 if self.T.size < 2**31 else np.int64
         ib, jb = i[:, None].astype(itype), j[:, None].astype(itype)
         base_t = self._offset_index(i[None, :].astype(itype) - ib)
         base_t += ((ib % 2) * (4 * S) + jb) * (S * n_d) + j[None, :].astype(itype) * n_d
         T = self.T.reshape(-1)
-        m = W.shape[1]
+        # G^T of each component pair: offset by a view
+        return [T[(2 * cb + ca) * n_d * S * S:].take(base_t) for ca, cb in self.pairs]
+
+    def contract(self, Wt: sp.csr_matrix, G_t: list[np.ndarray]) -> np.ndarray:
+        """M = W^T G W (2M, 2M), interleaved, from Wt = W^T restricted to the gathered nodes
+        (M, n) and the gathered blocks G_t of ``gather``."""
+        m = Wt.shape[0]
         out = np.empty((m, 2, m, 2))
-        pairs = ((0, 0), (1, 1), (0, 1)) if self.symmetric else ((0, 0), (1, 1), (0, 1), (1, 0))
-        for ca, cb in pairs:
-            # G^T, G[a, b]: at a (component ca) for a load at b (cb); offset by a view
-            G_t = T[(2 * cb + ca) * n_d * S * S:].take(base_t)
-            GW_t = Wt @ G_t  # (G Ws)^T, (M, n_s)
+        for (ca, cb), g_t in zip(self.pairs, G_t):
+            GW_t = Wt @ g_t  # (G W)^T, (M, n)
             out[:, ca, :, cb] = Wt @ GW_t.T
         if self.symmetric:
             out[:, 1, :, 0] = out[:, 0, :, 1].T
@@ -118,6 +128,99 @@ class GreensTable:
                              f"more than the Green's table window of {self.window}")
         di += self.window
         return di
+
+
+def support(W: sp.spmatrix) -> tuple[np.ndarray, sp.csr_matrix]:
+    """The lattice nodes in the kernels' support (the nonzero rows of the weight matrix W of
+    eq. 2.21/2.24, ascending) and W^T restricted to them (M, n_s), sparse: about 16 entries per
+    marker."""
+    W = W.tocsr()
+    rows = np.nonzero(np.diff(W.indptr))[0]
+    return rows, W[rows].T.tocsr()
+
+
+def _wrap(d, n: int):
+    """Periodic offsets d taken between -n/2 and n/2."""
+    return (d + n // 2) % n - n // 2
+
+
+class MobilityCache:
+    """One cell's self-mobility W^T A^-1 W (``GreensTable.mobility``) with its table block kept
+    between calls.  The gathered block G (A^-1 between the support's lattice nodes) depends only
+    on which nodes are in the support, not on the markers, and is invariant under x-shifts by 2
+    lattice columns: it is gathered once over a padded node set P (the support dilated by
+    ``margin`` = (columns, rows)), in columns relative to an even anchor column that follows
+    the cell's drift; while the support stays inside P, each call takes the support's block
+    from G_P (a gather from a compact array, without the table's index arithmetic) and
+    contracts it with W as ``GreensTable.mobility`` does: the same M, bit for bit, in 5.4 ms
+    instead of 12 per cell of the §4.3 scene.  ``gathers``: table gathers so far; ``calls``:
+    mobilities computed."""
+
+    def __init__(self, table: GreensTable, margin: tuple[int, int] = (2, 1)):
+        """``table``: the Green's table; ``margin``: the padding of P in columns and rows."""
+        self.table, self.margin = table, margin
+        self.gathers = self.calls = 0
+        self.anchor = self.center = None  # even anchor column of P, support centre at gather
+        self.lookup = self.G_t = None
+        self.origin = (0, 0)  # (row, column offset) of lookup[0, 0]
+
+    def mobility(self, W: sp.spmatrix) -> np.ndarray:
+        """M = W^T A^-1 W (2M, 2M), interleaved, for the cell's weight matrix W (n_nodes x M,
+        eq. 2.21/2.24): ``GreensTable.mobility``, from the cached block G_P."""
+        rows, Wt = support(W)
+        nx = self.table.nx
+        i, j = rows % nx, rows // nx
+        self.calls += 1
+        center = self._center(i)
+        pos = self._positions(i, j, center)
+        if pos is None:  # first call, or the support has left P
+            self._gather(i, j, center)
+            pos = self._positions(i, j, center)
+        n_p = len(self.G_t[0])
+        flat = pos.astype(np.int32 if n_p**2 < 2**31 else np.int64)
+        flat = flat[:, None] * n_p + flat[None, :]  # G_P's entries between the support's nodes
+        return self.table.contract(Wt, [g.reshape(-1).take(flat) for g in self.G_t])
+
+    def _center(self, i: np.ndarray) -> float:
+        """The support's centre column (mid-range across the periodic seam), in [0, nx)."""
+        nx = self.table.nx
+        d = _wrap(i - i[0], nx)
+        return float((i[0] + 0.5 * (d.min() + d.max())) % nx)
+
+    def _positions(self, i, j, center) -> np.ndarray | None:
+        """Each support node's position in P, the anchor moved by the even number of columns
+        nearest the drift since the gather; None where a node lies outside P."""
+        if self.lookup is None:
+            return None
+        nx = self.table.nx
+        anchor = self.anchor + 2 * int(np.round(_wrap(center - self.center, nx) / 2))
+        r, c = j - self.origin[0], _wrap(i - anchor, nx) - self.origin[1]
+        shape = self.lookup.shape
+        if r.min() < 0 or c.min() < 0 or r.max() >= shape[0] or c.max() >= shape[1]:
+            return None
+        pos = self.lookup[r, c]
+        return None if pos.min() < 0 else pos
+
+    def _gather(self, i, j, center) -> None:
+        """Gather G over a new P: the support dilated by ``margin``, around an even anchor."""
+        from scipy.ndimage import binary_dilation
+
+        t, (mx, my) = self.table, self.margin
+        if t.window is not None and np.ptp(_wrap(i - i[0], t.nx)) + 2 * mx > t.window:
+            mx = 0  # the padded span must stay within the table's window
+        self.anchor, self.center = 2 * int(np.round(center / 2)) % t.nx, center
+        d = _wrap(i - self.anchor, t.nx)
+        j0, d0 = max(int(j.min()) - my, 0), int(d.min()) - mx
+        mask = np.zeros((min(int(j.max()) + my, t.ny) - j0 + 1, int(d.max()) + mx - d0 + 1),
+                        dtype=bool)
+        mask[j - j0, d - d0] = True
+        mask = binary_dilation(mask, np.ones((2 * my + 1, 2 * mx + 1), dtype=bool))
+        jP, dP = np.nonzero(mask)  # P in lattice order: rows, then columns
+        self.lookup = np.full(mask.shape, -1, dtype=np.int64)
+        self.lookup[jP, dP] = np.arange(len(jP))
+        self.origin = (j0, d0)
+        self.G_t = t.gather((dP + d0 + self.anchor) % t.nx, jP + j0)
+        self.gathers += 1
 
 
 def window_for(bodies, h: float, nx: int, max_strain: float, kernel_half_width: float,

@@ -18,8 +18,11 @@ iteration); for two cells 10 um apart, 6 iterations per step to rtol 1e-8 at 5 u
 without a preconditioner.  The blocks cost the sum over cells of (2 M_c)^2, linear in the number
 of cells.  M_cc may be gathered only every ``refresh`` steps, but a stale self-mobility is a
 poor inverse of the stiff modes (measured: one cell, 3-step-old blocks, 2.1 iterations per step
-instead of none), so the default gathers it every step.  GMRES starts from the blocks' solution
-(which keeps a resumed run identical to an uninterrupted one).
+instead of none), so the default computes it every step.  With ``cache`` (the default) each cell
+keeps its table block over a padded set of lattice nodes (fem_rbc.coupling.greens.MobilityCache)
+and gathers it again only when its support leaves that set (8 cells at 3.125 us: about one step
+in 20); the blocks are the same, bit for bit, at less than half the cost.  GMRES starts from the
+blocks' solution (which keeps a resumed run identical to an uninterrupted one).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from fem_rbc.bodies import BodySet
+from fem_rbc.coupling.greens import MobilityCache
 from fem_rbc.coupling.implicit import GreensImplicit
 
 
@@ -42,18 +46,23 @@ class KrylovImplicit(GreensImplicit):
     """The linearly implicit coupling by preconditioned GMRES on flow responses (module doc).
 
     ``rtol``: GMRES tolerance relative to the right-hand side; ``refresh``: steps between
-    gathers of the per-cell mobilities.  ``iterations``: GMRES iterations of the last step."""
+    computations of the per-cell mobilities; ``cache``: keep each cell's table block between
+    steps (MobilityCache).  ``iterations``: GMRES iterations of the last step."""
 
     name = "krylov"
 
     def __init__(self, flow, transfer, timer, rtol: float = 1e-8, refresh: int = 1,
-                 window: int | None = None):
+                 window: int | None = None, cache: bool = True):
         """``window``: the Green's table's, which only the per-cell blocks use (one cell's
         span: the table is then small whatever the channel's length)."""
         super().__init__(flow, transfer, timer, window)
         self.rtol, self.refresh_every = rtol, refresh
         self.iterations = self.total_iterations = self.solves = 0
         self._M_cells: list[np.ndarray] | None = None
+        self.cache = cache
+        #: one MobilityCache per cell (with ``cache``), made with the first blocks
+        self.caches: list[MobilityCache] = []
+        self._cache_sizes: list[int] = []
         self._age = 0
 
     def _mobility(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -65,13 +74,19 @@ class KrylovImplicit(GreensImplicit):
         return self.transfer.interpolate(X, u).ravel()
 
     def _cell_blocks(self, X: np.ndarray, blocks: list[np.ndarray]) -> list[np.ndarray]:
-        """Each cell's self-mobility M_cc, gathered again every ``refresh`` steps."""
+        """Each cell's self-mobility M_cc, computed again every ``refresh`` steps (with
+        ``cache``: from each cell's MobilityCache)."""
+        sizes = [len(b) for b in blocks]
         if self._M_cells is None or self._age >= self.refresh_every or \
-                [len(b) for b in blocks] != [len(m) for m in self._M_cells]:
+                sizes != [len(m) for m in self._M_cells]:
+            if sizes != self._cache_sizes:  # the cells changed: new caches
+                self.caches, self._cache_sizes = [MobilityCache(self.greens) for _ in blocks], sizes
+            mobility = [c.mobility for c in self.caches] if self.cache else \
+                [self.greens.mobility] * len(blocks)
             W = self.transfer.weights(X).tocsc()
             with self.timer("mobility"):  # the cell's markers: half its interleaved rows
-                self._M_cells = [self.greens.mobility(W[:, c])
-                                 for c in spans([len(b) // 2 for b in blocks])]
+                self._M_cells = [mob(W[:, c]) for mob, c in
+                                 zip(mobility, spans([n // 2 for n in sizes]))]
             self._age = 0
         self._age += 1
         return self._M_cells

@@ -89,3 +89,37 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     two = BodySet((SpringMembrane(np.stack([cell, cell - [40.0, 0.0]]), p),))
     assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False) is None
     assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=True) == w
+
+
+def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
+    """MobilityCache: a cell that drifts in x across the periodic seam while it deforms (a
+    slow rotation and stretch) keeps the table block gathered at its first step (the anchor
+    follows the drift by even columns); a jump of two rows leaves the padded node set and
+    gathers a new block.  At every step the mobility is the table's gathered one, bit for bit
+    (the same entries, contracted in the same order), with the full table and with a windowed
+    one."""
+    from fem_rbc.bodies import BodySet
+    from fem_rbc.bodies.membrane import SpringMembrane
+    from fem_rbc.coupling.greens import GreensTable, MobilityCache, window_for
+    from fem_rbc.membrane import shapes
+
+    sp_ = cached_spaces(80.0, 10.0, 16, "taylor_hood")  # nx = 128, ny = 16, h = 0.625
+    cp = helpers.coupling(StokesSolver(sp_, StokesParams(mu=1.2)), dt=1.0, scheme="implicit")
+    h, ref = sp_.grid.h, shapes.reference_shape(0.7)
+    cell = shapes.place(ref, (78.6, 4.0), 0.0)
+    bodies = BodySet((SpringMembrane(cell[None], shapes.reference_params(0.7)),))
+    w = window_for(bodies, h, sp_.grid.nx, 0.5, 2.0, per_cell=True)
+    for table in (cp.greens, GreensTable(cp.flow, window=w)):
+        cache = MobilityCache(table)
+        for k in range(12):  # 0.35 h per step in x: 4.2 h in all, across x = 80
+            X = shapes.place(ref * [1 + 0.004 * k, 1 - 0.004 * k], (78.6 + 0.35 * h * k, 4.0),
+                             0.5 * k)
+            W = cp.transfer.weights(X)
+            M0, M = table.mobility(W), cache.mobility(W)
+            assert np.array_equal(M, M0)
+        assert (cache.calls, cache.gathers) == (12, 1)
+        X = X + [0.0, 2.0 * h]  # two rows up: beyond the padding of one row
+        W = cp.transfer.weights(X)
+        M0, M = table.mobility(W), cache.mobility(W)
+        assert np.array_equal(M, M0)
+        assert cache.gathers == 2
