@@ -33,7 +33,9 @@ def case_path(spec: RunSpec) -> Path:
 
 def config_hash(spec: RunSpec) -> str:
     """12 hex digits of the SHA-256 of the run's resolved configuration (every key, defaults
-    included: the same physics and numerics give the same hash, whatever the --set spelling)."""
+    included: the same physics and numerics give the same hash, whatever the --set spelling).
+    A new option of fem_rbc changes every hash: a report after an upgrade runs again rather
+    than reuse a run made under other defaults."""
     cfg = cfgmod.load(case_path(spec), list(spec.sets))
     text = json.dumps(cfgmod.to_dict(cfg), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
