@@ -31,7 +31,7 @@ from pathlib import Path
 
 from fem_rbc.config import ConfigError
 from fem_rbc.report import chapter3, chapter4, chapter5  # noqa: F401  (fill the registry)
-from fem_rbc.report.runs import plan_runs, results_of, reusable, run_all
+from fem_rbc.report.runs import plan_runs, results_of, reusable, run_all, sweep_of
 from fem_rbc.report.study import REGISTRY, Finding, Study
 from fem_rbc.report.write import Entry, Header, write_all
 
@@ -76,15 +76,16 @@ def build(out: Path, quick: bool, jobs: int, only: list[str] | None = None,
     studies = select(only)
     check_out(out)
     plan = plan_runs(studies, quick)  # every configuration checked before anything is written
-    n_runs = len({h for runs in plan.values() for _, h in runs.values()})
+    sweep = sweep_of(plan, out / "runs")  # the distinct runs
+    n_runs = len(sweep.cases)
     out.mkdir(parents=True, exist_ok=True)
     (out / MARKER).write_text(json.dumps({"created": datetime.datetime.now().isoformat()}))
     print(f"fem-rbc report: {len(studies)} studies, {n_runs} distinct runs "
           f"({'quick' if quick else 'full'}), {jobs} at a time, in {out}", file=stream,
           flush=True)
     t0 = time.perf_counter()
-    reused = reusable(plan, out / "runs")
-    run_all(plan, out / "runs", jobs, stream=stream)
+    reused = reusable(sweep)
+    run_all(sweep, jobs, stream=stream)
     entries = [_entry(st, plan[st.key], out / "runs", out / "figures") for st in studies]
     from fem_rbc import __version__
 

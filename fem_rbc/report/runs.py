@@ -71,16 +71,13 @@ def sweep_of(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path) ->
     return Sweep(first, runs_dir, cases)
 
 
-def reusable(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path) -> int:
-    """How many of the distinct runs are already done (the sweep engine will skip them)."""
-    sweep = sweep_of(plan, runs_dir)
+def reusable(sweep: Sweep) -> int:
+    """How many of the sweep's runs are already done (the sweep engine will skip them)."""
     return sum(plan_of(c, sweep) is None for c in sweep.cases)
 
 
-def run_all(plan: dict[str, dict[str, tuple[RunSpec, str]]], runs_dir: Path, jobs: int,
-            stream=None) -> None:
+def run_all(sweep: Sweep, jobs: int, stream=None) -> None:
     """Run what is not yet done (one progress line per run)."""
-    sweep = sweep_of(plan, runs_dir)
     if sweep.cases:
         run_sweep(sweep, jobs, stream=stream)
 
