@@ -44,7 +44,8 @@ HEIGHTS = {0.4: 14.0, 0.8: 7.0}  # confinement R0/w -> channel height [um], 28 u
 def _shear_run(s: float, conf: float, extra: tuple[str, ...] = ()) -> RunSpec:
     H = HEIGHTS[conf]
     sets = (f"channel.height_um={H}", cell_set(s, (14.0, H / 2), 30.0), *extra)
-    return RunSpec(f"s{s:g}_c{conf:g}", DEMO, sets, cost_s=25 + 40 * (s - 0.48))
+    return RunSpec(f"s{s:g}_c{conf:g}", DEMO, sets, cost_s=25 + 40 * (s - 0.48),
+                   params={"s_star": s, "confinement": conf})
 
 
 def shear_plan(quick: bool) -> list[RunSpec]:
@@ -54,11 +55,7 @@ def shear_plan(quick: bool) -> list[RunSpec]:
 
 
 def _angles(results: dict[str, RunResult]) -> dict[tuple[float, float], float]:
-    out = {}
-    for name, r in results.items():
-        s, c = name[1:].split("_c")
-        out[(float(s), float(c))] = r.angle()
-    return out
+    return {(r.params["s_star"], r.params["confinement"]): r.angle() for r in results.values()}
 
 
 def shear_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
@@ -112,8 +109,10 @@ def models_plan(quick: bool) -> list[RunSpec]:
     out = []
     for s in stars:
         st = _shear_run(s, 0.4)
-        out.append(RunSpec(f"stokes_s{s:g}", DEMO, st.sets, st.cost_s))
-        out.append(RunSpec(f"ns_s{s:g}", DEMO, st.sets + NS, 3 * st.cost_s))
+        out.append(RunSpec(f"stokes_s{s:g}", DEMO, st.sets, st.cost_s,
+                           {"s_star": s, "model": "stokes"}))
+        out.append(RunSpec(f"ns_s{s:g}", DEMO, st.sets + NS, 3 * st.cost_s,
+                           {"s_star": s, "model": "navier_stokes"}))
     return out
 
 
@@ -121,17 +120,18 @@ def models_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     bad = missing(results)
     if bad:
         return bad
-    stars = sorted({n.split("_s")[1] for n in results})
-    d = {s: (results[f"ns_s{s}"].angle(), results[f"stokes_s{s}"].angle()) for s in stars}
+    ang = {(r.params["s_star"], r.params["model"]): r.angle() for r in results.values()}
+    d = {s: (ang[(s, "navier_stokes")], ang[(s, "stokes")]) for s in sorted({k[0] for k in ang})}
     if any(a is None or b is None for a, b in d.values()):
         return Finding("incomplete", [], "a run did not reach a steady angle")
     worst = max(abs(a - b) for a, b in d.values())
-    nums = [(f"θ at s* {s}", f"Navier–Stokes {a:.3f}°, Stokes {b:.3f}° (Δ {a - b:+.3f}°)")
+    nums = [(f"θ at s* {s:g}", f"Navier–Stokes {a:.3f}°, Stokes {b:.3f}° (Δ {a - b:+.3f}°)")
             for s, (a, b) in d.items()]
     fig, (ax,) = figure()
     for name, r in sorted(results.items()):
         c = r.cells()
-        ax.plot(c["strain"], c["theta_deg"], "-" if name.startswith("ns") else "--", label=name)
+        ns = r.params["model"] == "navier_stokes"
+        ax.plot(c["strain"], c["theta_deg"], "-" if ns else "--", label=name)
     ax.set(xlabel="shear strain", ylabel="θ [deg]", title="§3.1: Navier–Stokes against Stokes")
     ax.legend(fontsize=8)
     ok = worst <= 0.2
@@ -158,7 +158,8 @@ def _grid_run(ppu: int, dt_us: float = 5.0) -> RunSpec:
     sets = (f"channel.points_per_10um={ppu}", cell, f"time.dt_ms={dt_us * 1e-3!r}",
             "time.end_time_ms=40.0", "time.steady_tol_deg=0.02", "output.fields=false",
             "time.output_every=20")
-    return RunSpec(f"ppu{ppu}_N{n}", DEMO, sets, cost_s=20 * (ppu / 40) ** 3)
+    return RunSpec(f"ppu{ppu}_N{n}", DEMO, sets, cost_s=20 * (ppu / 40) ** 3,
+                   params={"ppu": ppu, "N": n})
 
 
 def grid_plan(quick: bool) -> list[RunSpec]:
@@ -169,7 +170,7 @@ def grid_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     bad = missing(results)
     if bad:
         return bad
-    runs = sorted(results.items(), key=lambda kv: -int(kv[0][3:].split("_")[0]))  # finest first
+    runs = sorted(results.items(), key=lambda kv: -kv[1].params["ppu"])  # finest first
     theta = [r.angle() for _, r in runs]
     if any(t is None for t in theta):
         return Finding("incomplete", [], "a run did not reach a steady angle")
@@ -181,7 +182,7 @@ def grid_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
                                           f"{fmt(res['gci'], '°', 2)} (GCI)")]
     ok = bool(res["monotone"]) and p is not None and 0.6 <= p <= 1.6
     fig, (ax,) = figure()
-    h = [10.0 / int(n[3:].split("_")[0]) for n, _ in runs]
+    h = [10.0 / r.params["ppu"] for _, r in runs]
     ax.plot(h, theta, "o-", label="steady angle")
     if res["extrapolated"] is not None:
         ax.axhline(res["extrapolated"], color="k", ls="--", lw=1, label="Richardson")

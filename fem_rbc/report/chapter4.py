@@ -34,15 +34,15 @@ def compound_plan(quick: bool) -> list[RunSpec]:
     return [RunSpec(f"s{s:g}_phi{phi:g}", "compound_shear.yaml",
                     (f"channel.points_per_10um={ppu}", "time.end_time_ms=1000.0",
                      cell_set(s, (10.0, 10.0), 30.0, inclusion_fraction=phi)),
-                    cost_s=(40 if quick else 150) * (1 + 2 * phi)) for s in stars for phi in phis]
+                    cost_s=(40 if quick else 150) * (1 + 2 * phi),
+                    params={"s_star": s, "phi": phi}) for s in stars for phi in phis]
 
 
 def compound_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     bad = missing(results)
     if bad:
         return bad
-    a = {(float(n[1:].split("_phi")[0]), float(n.split("_phi")[1])): r.angle()
-         for n, r in results.items()}
+    a = {(r.params["s_star"], r.params["phi"]): r.angle() for r in results.values()}
     if any(v is None for v in a.values()):
         return Finding("incomplete", [], "a run did not reach a steady angle")
     stars = sorted({k[0] for k in a})
@@ -90,12 +90,8 @@ def irbc_plan(quick: bool) -> list[RunSpec]:
                     (f"flow.u_max_cm_s={u}",
                      cell_set(0.9, (25.0, 3.0), 0.0, inclusion_fraction=p, k_b_multiple=k),
                      *poiseuille_time_sets(u, 0.025, strain, 40)),
-                    cost_s=strain * 1.2) for u, p, k in (QUICK_IRBC if quick else FULL_IRBC)]
-
-
-def _irbc_params(name: str) -> tuple[float, float, float]:
-    u, p, k = name[1:].split("_")
-    return float(u), float(p[3:]), float(k[2:])
+                    cost_s=strain * 1.2, params={"u_max": u, "phi": p, "k_b": k})
+            for u, p, k in (QUICK_IRBC if quick else FULL_IRBC)]
 
 
 def irbc_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
@@ -107,7 +103,8 @@ def irbc_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     for name, r in sorted(results.items()):
         c = r.cells()
         m = measures.classify_irbc(c["strain"], c["yc"])
-        want = measures.irbc_expected_motion(*_irbc_params(name))
+        want = measures.irbc_expected_motion(r.params["u_max"], r.params["phi"],
+                                             r.params["k_b"])
         agree.append(m["motion"] == want)
         nums.append((name, f"{m['motion']} (dissertation: {want}); last-quarter mean offset "
                      f"{m['late_offset_um']:.2f} µm, peak-to-peak {m['late_ptp_um']:.2f} µm"))

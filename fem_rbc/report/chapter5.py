@@ -37,17 +37,13 @@ FULL_CASE = "viscosity_contrast_shear.yaml"  # 30 x 30 um, 500/s
 
 def _vc_run(s: float, lam: float, quick: bool, phi: float = 0.0) -> RunSpec:
     extra = {"inclusion_fraction": phi} if phi else {}
+    name, params = f"s{s:g}_lam{lam:g}_phi{phi:g}", {"s_star": s, "lam": lam, "phi": phi}
     if quick:
         sets = (cell_set(s, (14.0, 7.0), 30.0, **extra), f"fluid.viscosity_ratio={lam}")
-        return RunSpec(f"s{s:g}_lam{lam:g}_phi{phi:g}", DEMO, sets, cost_s=20 + 10 * lam)
+        return RunSpec(name, DEMO, sets, cost_s=20 + 10 * lam, params=params)
     sets = (cell_set(s, (15.0, 15.0), 30.0, **extra), f"fluid.viscosity_ratio={lam}",
             "time.end_time_ms=30.0", "time.dt_ms=0.01")
-    return RunSpec(f"s{s:g}_lam{lam:g}_phi{phi:g}", FULL_CASE, sets, cost_s=60 + 30 * lam)
-
-
-def _parse(name: str) -> tuple[float, float, float]:
-    s, lam, phi = name[1:].split("_")
-    return float(s), float(lam[3:]), float(phi[3:])
+    return RunSpec(name, FULL_CASE, sets, cost_s=60 + 30 * lam, params=params)
 
 
 # --- §5.1, Fig. 5.3: the angle against lambda ------------------------------------------------
@@ -60,10 +56,10 @@ def angle_plan(quick: bool) -> list[RunSpec]:
 
 def _rows(results: dict[str, RunResult]) -> list[dict]:
     rows = []
-    for name, r in results.items():
-        s, lam, _ = _parse(name)
+    for r in results.values():
         motion = measures.shear_motion(r.summary or {}, r.cells()["theta_deg"])
-        rows.append({"s_star": s, "lambda": lam, "motion": motion, "angle": r.angle()})
+        rows.append({"s_star": r.params["s_star"], "lambda": r.params["lam"], "motion": motion,
+                     "angle": r.angle()})
     return rows
 
 
@@ -137,13 +133,13 @@ def lambda_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     bad = missing(results)
     if bad:
         return bad
-    curve = sorted((_parse(n)[1], r.angle()) for n, r in results.items()
-                   if _parse(n)[2] == 0 and r.angle() is not None)
+    curve = sorted((r.params["lam"], r.angle()) for r in results.values()
+                   if r.params["phi"] == 0 and r.angle() is not None)
     lams, angs = np.array([c[0] for c in curve]), np.array([c[1] for c in curve])
     nums, rel = [], []
     fig, (ax,) = figure()
-    for name, r in sorted(results.items()):
-        phi = _parse(name)[2]
+    for _, r in sorted(results.items()):
+        phi = r.params["phi"]
         if phi == 0:
             continue
         a = r.angle()
@@ -186,7 +182,8 @@ def dt_plan(quick: bool) -> list[RunSpec]:
     return [RunSpec(f"lam{lam:g}_dt{dt:g}", DEMO,
                     (f"fluid.viscosity_ratio={lam}", f"time.dt_ms={dt * 1e-3}",
                      "time.end_time_ms=6.0", "time.stop_when_steady=false",
-                     "output.fields=false", "time.output_every=1"), cost_s=10)
+                     "output.fields=false", "time.output_every=1"), cost_s=10,
+                    params={"lam": lam, "dt_us": dt})
             for lam, dt in pairs]
 
 
@@ -195,15 +192,14 @@ def dt_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     if any(s not in ("finished", "steady", "unstable") for s in st.values()):
         return Finding("incomplete", [], "; ".join(f"{n}: {s}" for n, s in st.items()))
     holds = {n: s != "unstable" for n, s in st.items()}
-    nums = [(n.replace("_", ", ").replace("lam", "λ ").replace("dt", "dt ") + " µs",
+    nums = [(f"λ {results[n].params['lam']:g}, dt {results[n].params['dt_us']:g} µs",
              "holds 6 ms" if h else f"stopped: {results[n].summary.get('message', '')[:90]}")
             for n, h in sorted(holds.items())]
     ok = holds["lam1_dt320"] and not holds["lam5_dt320"] and holds["lam5_dt80"]
     fig, (ax,) = figure()
     for n, h in holds.items():
-        lam, dt = n[3:].split("_dt")
-        ax.plot(float(lam), float(dt), "o" if h else "x", color="tab:green" if h else "tab:red",
-                ms=9)
+        ax.plot(results[n].params["lam"], results[n].params["dt_us"], "o" if h else "x",
+                color="tab:green" if h else "tab:red", ms=9)
     ax.set(xscale="log", yscale="log", xlabel="λ", ylabel="dt [µs]",
            title="§5.3: o holds 6 ms, x stopped by a guard")
     return Finding("reproduced" if ok else "differs", nums,

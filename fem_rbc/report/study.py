@@ -26,12 +26,14 @@ VERDICTS = ("reproduced", "differs", "incomplete", "not run")
 @dataclass(frozen=True)
 class RunSpec:
     """One run of a study: a case file of ``cases/`` with --set overrides.  ``cost_s`` is the
-    rough wall time on one core (the longest runs start first)."""
+    rough wall time on one core (the longest runs start first); ``params``: the study's own
+    parameters of the run (s*, lambda, ...), for its analysis (not part of the run's hash)."""
 
     name: str
     case: str
     sets: tuple[str, ...] = ()
     cost_s: float = 60.0
+    params: dict = field(default_factory=dict, compare=False)
 
 
 @dataclass
@@ -45,6 +47,10 @@ class RunResult:
     @property
     def status(self) -> str:
         return (self.summary or {}).get("status", "missing")
+
+    @property
+    def params(self) -> dict:
+        return self.spec.params
 
     @property
     def ok(self) -> bool:

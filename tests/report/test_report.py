@@ -21,8 +21,9 @@ COLUMNS = ("step", "t", "strain", "cell", "xc", "yc", "theta_deg")
 
 
 def fake_run(folder: Path, status: str, angle: float | None = None, strain=None, yc=None,
-             theta=None) -> RunResult:
-    """A run folder with a summary and a cells.csv of the given histories."""
+             theta=None, **params) -> RunResult:
+    """A run folder with a summary and a cells.csv of the given histories; ``params``: the
+    run's study parameters (RunSpec.params)."""
     folder.mkdir(parents=True)
     strain = np.linspace(0.0, 10.0, 101) if strain is None else strain
     yc = np.full_like(strain, 5.0) if yc is None else yc
@@ -35,7 +36,7 @@ def fake_run(folder: Path, status: str, angle: float | None = None, strain=None,
     summary = {"status": status, "steady_angle_deg": angle, "steps": 100, "wall_time_s": 1.0,
                "message": "unstable at step 4" if status == "unstable" else ""}
     (folder / "summary.json").write_text(json.dumps(summary))
-    return RunResult(RunSpec(folder.name, "demo_shear.yaml"), folder, summary)
+    return RunResult(RunSpec(folder.name, "demo_shear.yaml", params=params), folder, summary)
 
 
 def test_config_hash_is_the_resolved_configuration():
@@ -63,13 +64,16 @@ def test_shared_runs_run_once_longest_first(tmp_path):
 
 def test_shear_angle_rule(tmp_path):
     """Rising with s*, lower when confined: reproduced; a confined angle above: differs."""
-    good = {n: fake_run(tmp_path / n, "steady", a) for n, a in
-            (("s0.481_c0.4", 16.0), ("s0.7_c0.4", 23.0), ("s0.9_c0.4", 31.0),
-             ("s0.7_c0.8", 19.0))}
+    good = {f"s{s}_c{c}": fake_run(tmp_path / f"s{s}_c{c}", "steady", a, s_star=s,
+                                   confinement=c)
+            for s, c, a in ((0.481, 0.4, 16.0), (0.7, 0.4, 23.0), (0.9, 0.4, 31.0),
+                            (0.7, 0.8, 19.0))}
     assert chapter3.shear_analyse(good, tmp_path / "fig").verdict == "reproduced"
-    bad = dict(good, **{"s0.7_c0.8": fake_run(tmp_path / "x", "steady", 24.0)})
+    bad = dict(good, **{"s0.7_c0.8": fake_run(tmp_path / "x", "steady", 24.0, s_star=0.7,
+                                              confinement=0.8)})
     assert chapter3.shear_analyse(bad, tmp_path / "fig").verdict == "differs"
-    unfinished = dict(good, **{"s0.9_c0.4": fake_run(tmp_path / "y", "crashed")})
+    unfinished = dict(good, **{"s0.9_c0.4": fake_run(tmp_path / "y", "crashed", s_star=0.9,
+                                                     confinement=0.4)})
     assert chapter3.shear_analyse(unfinished, tmp_path / "fig").verdict == "incomplete"
 
 
@@ -89,7 +93,8 @@ def test_grid_convergence_rule(tmp_path):
     """theta = 22 + 2 h (first order): order 1, extrapolation 22, reproduced; a non-monotone
     sequence differs."""
     def runs(values):
-        return {f"ppu{p}_N{round(76 * p / 40)}": fake_run(tmp_path / f"{p}_{v}", "steady", v)
+        return {f"ppu{p}_N{round(76 * p / 40)}": fake_run(tmp_path / f"{p}_{v}", "steady", v,
+                                                          ppu=p)
                 for p, v in zip((40, 60, 90), values)}
 
     f = chapter3.grid_analyse(runs([22 + 2 * 10 / p for p in (40, 60, 90)]), tmp_path / "f")
@@ -101,23 +106,27 @@ def test_grid_convergence_rule(tmp_path):
 
 def test_viscosity_rules(tmp_path):
     """§5.1 falls with lambda, rises with s*; §5.2's lambda_eff against eq. 5.5; §5.3."""
-    curve = {"s0.7_lam1_phi0": 23.0, "s0.7_lam2_phi0": 17.0, "s0.7_lam3_phi0": 12.0,
-             "s0.9_lam2_phi0": 26.0}
-    runs = {n: fake_run(tmp_path / n, "steady", a) for n, a in curve.items()}
+    def vc(folder: str, angle: float, s: float, lam: float, phi: float = 0.0) -> RunResult:
+        return fake_run(tmp_path / folder, "steady", angle, s_star=s, lam=lam, phi=phi)
+
+    curve = {"s0.7_lam1_phi0": (23.0, 0.7, 1.0), "s0.7_lam2_phi0": (17.0, 0.7, 2.0),
+             "s0.7_lam3_phi0": (12.0, 0.7, 3.0), "s0.9_lam2_phi0": (26.0, 0.9, 2.0)}
+    runs = {n: vc(n, *v) for n, v in curve.items()}
     assert chapter5.angle_analyse(runs, tmp_path / "f").verdict == "reproduced"
-    flipped = dict(runs, **{"s0.9_lam2_phi0": fake_run(tmp_path / "low", "steady", 15.0)})
+    flipped = dict(runs, **{"s0.9_lam2_phi0": vc("low", 15.0, 0.9, 2.0)})
     assert chapter5.angle_analyse(flipped, tmp_path / "f").verdict == "differs"
     # eq. 5.5 at Phi 0.1 is 1.0753: the angle of lambda 1.0753 on the curve reproduces it
     lam = {n: r for n, r in runs.items() if n.startswith("s0.7")}
-    near = dict(lam, **{"s0.7_lam1_phi0.1": fake_run(tmp_path / "c1", "steady",
-                                                     23 - 6 * 0.0753)})
-    assert chapter5.lambda_analyse(near, tmp_path / "f").verdict == "reproduced"
-    far = dict(lam, **{"s0.7_lam1_phi0.1": fake_run(tmp_path / "c2", "steady", 17.0)})
+    near = dict(lam, **{"s0.7_lam1_phi0.1": vc("c1", 23 - 6 * 0.0753, 0.7, 1.0, 0.1)})
+    f = chapter5.lambda_analyse(near, tmp_path / "f")
+    assert f.verdict == "reproduced" and "λ_eff 1.08 " in dict(f.numbers)["Φ 0.1"]
+    far = dict(lam, **{"s0.7_lam1_phi0.1": vc("c2", 17.0, 0.7, 1.0, 0.1)})
     assert chapter5.lambda_analyse(far, tmp_path / "f").verdict == "differs"  # lambda_eff 2
-    dt = {"lam1_dt320": "finished", "lam5_dt80": "finished", "lam5_dt320": "unstable"}
-    dts = {n: fake_run(tmp_path / n, s) for n, s in dt.items()}
+    dt = {"lam1_dt320": ("finished", 1.0, 320.0), "lam5_dt80": ("finished", 5.0, 80.0),
+          "lam5_dt320": ("unstable", 5.0, 320.0)}
+    dts = {n: fake_run(tmp_path / n, s, lam=lam, dt_us=d) for n, (s, lam, d) in dt.items()}
     assert chapter5.dt_analyse(dts, tmp_path / "f").verdict == "reproduced"
-    dts["lam5_dt320"] = fake_run(tmp_path / "held", "finished")
+    dts["lam5_dt320"] = fake_run(tmp_path / "held", "finished", lam=5.0, dt_us=320.0)
     assert chapter5.dt_analyse(dts, tmp_path / "f").verdict == "differs"
 
 
