@@ -79,7 +79,7 @@ class KrylovImplicit(GreensImplicit):
         sizes = [len(b) for b in blocks]
         if self._M_cells is None or self._age >= self.refresh_every or \
                 sizes != [len(m) for m in self._M_cells]:
-            if sizes != self._cache_sizes:  # the cells changed: new caches
+            if self.cache and sizes != self._cache_sizes:  # the cells changed: new caches
                 self.caches, self._cache_sizes = [MobilityCache(self.greens) for _ in blocks], sizes
             mobility = [c.mobility for c in self.caches] if self.cache else \
                 [self.greens.mobility] * len(blocks)

@@ -184,9 +184,11 @@ class StokesSolver:
                  keep: Collection[str] = ()):
         """``keep``: what the solver holds after set-up besides its factors, for the models that
         use it (rank 0): any of the FE matrices "A" (vector Laplacian), "M" (velocity mass),
-        "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs), and "S_r", the reduced
-        saddle-point operator (scipy).  By default none is held (``mat`` is empty, ``S_r``
-        None): at the §3.1 case they would be 115 MB, the fast solver's factors 68 MB."""
+        "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs); "S_r", the reduced
+        saddle-point operator (scipy); "cg_inputs", the blocks (A_r, B_r, Mp, Ap) that
+        ``iterative``'s CG was built from, for variants of it in tests and benchmarks.  By
+        default none is held (``mat`` is empty, ``S_r`` None): at the §3.1 case they would be
+        115 MB, the fast solver's factors 68 MB."""
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
         if params.solver == "fieldsplit" and params.alpha != 0:
