@@ -267,7 +267,7 @@ class Loop:
         })
         flow_status = self.b.flow.status()
         if flow_status:  # flow.solver iterative: CG counts; navier_stokes: advection
-            res["pressure_cg" if "CG" in flow_status else "advection_substeps"] = flow_status
+            res[self.b.flow.status_name] = flow_status
         if s.bodies is not None and s.bodies.of_kind("membrane"):
             m = s.bodies.of_kind("membrane")[0]
             res["area_drift"] = float(np.max(np.abs(dg.area(m.X) / m.area0 - 1)))

@@ -88,6 +88,8 @@ class LieNavierStokes:
     O(dt) steady-state error with wall layers of width sqrt(nu dt); the incremental one keeps
     the steady states of the unsplit equations."""
 
+    status_name = "advection_substeps"  # status(): the advection sub-steps Q
+
     def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
                  u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
                  incremental: bool = False, advection: str = "lattice"):

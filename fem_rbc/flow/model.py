@@ -85,6 +85,9 @@ class FlowModel(Protocol):
 
     def status(self) -> dict: ...  # per-step figures for progress and summary
 
+    #: the run summary's key for status() (when it is not empty)
+    status_name: str
+
     def track(self, bodies) -> None:
         """Follow the bodies' interfaces (the viscosity contrast of §2.7; a no-op with constant
         viscosity); a coupling calls it before each step."""

@@ -430,6 +430,8 @@ class StokesModel:
 
     ``u0``: the initial velocity of a non-stationary run (default: rest)."""
 
+    status_name = "pressure_cg"  # status(): the CG counts of flow.solver iterative
+
     def __init__(self, solver: StokesSolver, timer: Timer, u0: np.ndarray | None = None,
                  dt: float | None = None):
         """``dt`` may differ from the operator's only for stationary Stokes (no mass term)."""
