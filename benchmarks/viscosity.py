@@ -6,8 +6,8 @@
    its step limit); the cases are stepped in alternating blocks, each keeps its fastest block.
 2. ``steady``: the issue's target figure, wall time to the steady angle of cases/demo_shear.yaml
    at lambda = 5 (constant_lhs, the faster scheme: see 1) over the same at lambda = 1, both run
-   in this process one after the other, at the demo's dt (5 us) and at 20 us (end time 40 ms:
-   lambda = 5 needs about twice the strain to settle).
+   in this process, alternately twice, each keeping its faster run, at the demo's dt (5 us)
+   and at 20 us (end time 40 ms: lambda = 5 needs about twice the strain to settle).
 3. ``accuracy`` (``--accuracy``): time to accuracy.  Both lambdas at dt = 2.5, 5, 10, 20 us; the
    steady angle converges at first order in dt (checked: the ratio of successive differences is
    reported), so theta* = 2 theta(2.5) - theta(5) (Richardson) is each lambda's reference and
@@ -74,6 +74,18 @@ def steady(lam: float, dt_ms: float = 5e-3) -> dict:
             "steady_angle_deg": r.summary.get("steady_angle_deg")}
 
 
+def fastest_pair(dt_ms: float, rounds: int = 2) -> tuple[dict, dict]:
+    """steady() of lambda 1 and 5 run alternately ``rounds`` times, each lambda's fastest kept
+    (a change of load on a shared machine then hits both alike)."""
+    best: dict[float, dict] = {}
+    for _ in range(rounds):
+        for lam in (1.0, 5.0):
+            r = steady(lam, dt_ms)
+            if lam not in best or r["wall_s"] < best[lam]["wall_s"]:
+                best[lam] = r
+    return best[1.0], best[5.0]
+
+
 DTS_MS = (2.5e-3, 5e-3, 1e-2, 2e-2)
 
 
@@ -113,7 +125,7 @@ def main() -> None:
         print(json.dumps({**m, **row}), flush=True)
     if not args.skip_steady:
         for dt_ms in (5e-3, 2e-2):  # the demo's step, and 4x (0.01 strain per step)
-            one, five = steady(1.0, dt_ms), steady(5.0, dt_ms)
+            one, five = fastest_pair(dt_ms)
             print(json.dumps({**m, "bench": "steady", "case": "demo_shear", "dt_ms": dt_ms,
                               "scheme": "constant_lhs", "lambda1": one, "lambda5": five,
                               "ratio": five["wall_s"] / one["wall_s"]}), flush=True)

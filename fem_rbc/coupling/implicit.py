@@ -15,6 +15,12 @@ its flow.marker_velocity — the end velocity for Stokes, its projection 2.29 fo
 splitting, i.e. what the next explicit step would use) and the flow step with the force at
 X^{n+1}.  It requires constant viscosity: the table is the response of one operator.
 
+A quasi-static model (FlowTraits.quasi_static: stationary Stokes with the lagged viscosity
+contrast of scheme 2.77) carries a field u^n that is the flow of the bodies' load at X^n, so
+J u^n - M F^n is its cell-free velocity, lagged by one more step: the step then solves
+(I - dt M K) U = J(X^n) u^n (the explicit velocity of eq. 2.24 corrected implicitly by the
+force's change) and needs one flow solve, not two.  The steady states are the same.
+
 Rigid particles (§2.3) join the same dense system: their markers' forces are the unknown
 multipliers of the rigid constraint (fem_rbc.coupling.dlm, 2.35-2.36).
 """
@@ -67,20 +73,28 @@ class GreensImplicit:
         if self.flow.traits.stationary:
             moved = self.moved(bodies, self.greens.u_bg)
             return FlowState(state.t + dt, state.step + 1, state.u, state.p), moved
-        u_bg = self.flow.marker_velocity(self.flow.step(state, None).u)  # no IB load
-        moved = self.moved(bodies, u_bg)
+        if self.flow.traits.quasi_static:  # the field carries the bodies' load: one solve
+            moved = self.moved(bodies, state.u, carries_load=True)
+        else:
+            u_bg = self.flow.marker_velocity(self.flow.step(state, None).u)  # no IB load
+            moved = self.moved(bodies, u_bg)
         return self.flow.step(state, BodyForcing(self.transfer, moved, self.timer)), moved
 
-    def moved(self, bodies: BodySet, u_bg: np.ndarray) -> BodySet:
+    def moved(self, bodies: BodySet, u_bg: np.ndarray, carries_load: bool = False) -> BodySet:
         """The bodies after the step, with the particles' new multiplier."""
-        U, lam = self.velocity(bodies, u_bg)
+        U, lam = self.velocity(bodies, u_bg, carries_load)
         if lam is not None:
             bodies = bodies.with_multiplier(lam)
         return bodies.moved(U, self.flow.dt)
 
-    def velocity(self, bodies: BodySet, u_bg: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def velocity(self, bodies: BodySet, u_bg: np.ndarray, carries_load: bool = False
+                 ) -> tuple[np.ndarray, np.ndarray | None]:
         """The mean velocity (X^{n+1} - X^n)/dt of the linearly implicit step, (M, 2), for the
-        cell-free velocity u_bg (full vector), and the particles' multiplier (or None)."""
+        cell-free velocity u_bg (full vector), and the particles' multiplier (or None).
+        ``carries_load``: u_bg is the last field, which holds the bodies' own response M F
+        (a quasi-static flow model): J u_bg - M F is then the cell-free velocity, and the step
+        solves (I - dt M K) U = J u^n, the explicit velocity corrected by the mobility of the
+        force's change."""
         X, tm, dt = bodies.markers, self.timer, self.flow.dt
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
         with tm("mobility"):
@@ -88,6 +102,8 @@ class GreensImplicit:
         with tm("membrane"):
             F = bodies.forces().ravel()
             blocks = bodies.force_blocks()
+        if carries_load:
+            U_bg = U_bg - M @ F
         p = bodies.particle_rows()
         with tm("implicit_solve"):
             MK = block_product(M, blocks)

@@ -106,8 +106,10 @@ class KrylovImplicit(GreensImplicit):
 
         return spla.LinearOperator((n, n), matvec=apply)
 
-    def velocity(self, bodies: BodySet, u_bg: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """The mean velocity of the linearly implicit step (M, 2), by GMRES (module doc)."""
+    def velocity(self, bodies: BodySet, u_bg: np.ndarray, carries_load: bool = False
+                 ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The mean velocity of the linearly implicit step (M, 2), by GMRES (module doc);
+        ``carries_load`` as in GreensImplicit.velocity (the right-hand side is then J u^n)."""
         if bodies.particle_rows() is not None:
             raise ValueError("ib.scheme krylov cannot carry rigid particles")
         X, dt = bodies.markers, self.flow.dt
@@ -115,7 +117,7 @@ class KrylovImplicit(GreensImplicit):
         with self.timer("membrane"):
             F = bodies.forces().ravel()
             blocks = bodies.force_blocks()
-        rhs = U_bg + self._mobility(X, F)
+        rhs = U_bg if carries_load else U_bg + self._mobility(X, F)
         cells = spans([len(b) for b in blocks])
 
         def K(v: np.ndarray) -> np.ndarray:

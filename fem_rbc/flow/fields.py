@@ -12,7 +12,7 @@ from petsc4py import PETSc
 from fem_rbc.flow.spaces import gather_owned
 
 
-def _global_dofs(space) -> np.ndarray:
+def global_dofs(space) -> np.ndarray:
     """Global unknown indices of the local (owned + ghost) dofs of `space`, in local order."""
     imap = space.dofmap.index_map
     bs = space.dofmap.index_map_bs
@@ -23,7 +23,7 @@ def _global_dofs(space) -> np.ndarray:
 def to_function(vec: np.ndarray, space, out: dolfinx.fem.Function | None = None):
     """dolfinx Function on `space` holding the global vector `vec`."""
     f = dolfinx.fem.Function(space) if out is None else out
-    f.x.array[:] = vec[_global_dofs(space)]
+    f.x.array[:] = vec[global_dofs(space)]
     return f
 
 

@@ -27,6 +27,11 @@ class FlowTraits:
     stationary: bool  # no fluid state: u depends on the current forcing only (alpha = 0)
     linear: bool  # u is affine in the forcing (no advection)
     constant_viscosity: bool = True
+    #: no inertia, but a state: stationary Stokes whose right-hand side lags a term of the last
+    #: field (constant_lhs, scheme 2.77).  Its field is the flow of the bodies' last load, so
+    #: the next step's cell-free flow is that field less the bodies' own response, to the
+    #: order of the lag (fem_rbc.coupling.implicit takes it so: one solve per step)
+    quasi_static: bool = False
 
 
 #: the flow models of `flow.model`, by name, and what they are
@@ -47,7 +52,7 @@ def case_traits(model: str, viscosity_ratio: float = 1.0,
         return base
     if viscosity_scheme == "variable":
         return dataclasses.replace(base, constant_viscosity=False)
-    return dataclasses.replace(base, stationary=False)
+    return dataclasses.replace(base, stationary=False, quasi_static=base.stationary)
 
 
 @dataclass

@@ -45,7 +45,8 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from fem_rbc import compat
-from fem_rbc.flow.fields import to_function
+from fem_rbc.flow.cell_tensors import cell_tensors
+from fem_rbc.flow.fields import global_dofs
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, gather_owned
 from fem_rbc.flow.stokes import StokesModel, StokesSolver, _to_scipy, petsc_matrix
@@ -75,10 +76,29 @@ class Contrast:
         """The viscosity of the constant left-hand side of 2.77: the larger of the two."""
         return max(self.mu_in, self.mu_out)
 
-    def membranes(self, bodies) -> Indicator:
+    def membranes(self, bodies) -> MembraneIndicator:
         """theta of the membranes of a BodySet (no membranes: theta = 0)."""
         rings = [X for b in bodies.of_kind("membrane") for X in b.X] if bodies else []
-        return lambda P: distance.indicator(P, rings, self.L, self.h)
+        return MembraneIndicator(rings, self.L, self.h)
+
+
+@dataclass(frozen=True)
+class MembraneIndicator:
+    """theta(d(x)) of eq. 2.74 for the membranes ``rings``: at any points (an Indicator), or
+    at lattice nodes given by index (``on_lattice``, the fast route of
+    fem_rbc.membrane.distance)."""
+
+    rings: list
+    L: float
+    h: float
+
+    def __call__(self, P: np.ndarray) -> np.ndarray:
+        return distance.indicator(P, self.rings, self.L, self.h)
+
+    def on_lattice(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        if not self.rings:
+            return np.zeros(len(i))
+        return distance.lattice_indicator(self.rings, self.L, self.h, i, j)
 
 
 def _nowhere(P: np.ndarray) -> np.ndarray:
@@ -88,7 +108,9 @@ def _nowhere(P: np.ndarray) -> np.ndarray:
 
 class ExcessViscosity:
     """E(w) = 2 (w D(u), D(v)) on the full velocity dofs, for a nodal w = mu - mu_out on the
-    lattice (2.76), assembled into a matrix of fixed sparsity and gathered on rank 0."""
+    lattice (2.76): as a matrix, assembled with a fixed sparsity and gathered on rank 0; applied
+    to a vector, from the element tensors of the cells where w is not zero
+    (fem_rbc.flow.cell_tensors: 0.1 against 1.3 ms for the UFL vector assembly, demo grid)."""
 
     def __init__(self, spaces: FlowSpaces, comm: MPI.Comm):
         deg = 2 if spaces.element == "taylor_hood" else 1
@@ -102,10 +124,11 @@ class ExcessViscosity:
             return ufl.sym(ufl.grad(z))
 
         self.form = dolfinx.fem.form(2 * self.w * ufl.inner(D(u), D(v)) * ufl.dx)
-        self.vector_form = dolfinx.fem.form(2 * self.w * ufl.inner(D(self.u), D(v)) * ufl.dx)
         self.A = dolfinx.fem.petsc.create_matrix(self.form)
-        self.b = dolfinx.fem.petsc.create_vector(self.vector_form)
+        self.b = self.u.vector.duplicate()  # ghosted like V
         self.points = self.W.tabulate_dof_coordinates()[:, :2]  # local nodes, ghosts too
+        self.tensors = cell_tensors(self.W, spaces.V, deg, deg)
+        self.u_dofs = global_dofs(spaces.V)  # the full vector's entries of V's local dofs
 
     def matrix(self, w: np.ndarray) -> sp.csr_matrix | None:
         """E(w) (rank 0; None elsewhere) for w at ``points``."""
@@ -116,13 +139,11 @@ class ExcessViscosity:
         return _to_scipy(self.A, self.comm)
 
     def apply(self, w: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """E(w) u for a full velocity vector u (every rank), by one vector assembly (cheaper
-        than the matrix)."""
-        self.w.x.array[:] = w
-        to_function(u, self.V, out=self.u)
+        """E(w) u for a full velocity vector u (every rank), from the cell tensors of the local
+        cells (ghost contributions added to their owners, as an assembly would)."""
         with self.b.localForm() as loc:
             loc.set(0.0)
-        dolfinx.fem.petsc.assemble_vector(self.b, self.vector_form)
+            self.tensors.apply(w, u[self.u_dofs], loc.array)
         self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         return gather_owned(self.comm, self.b.getArray().copy())
 
@@ -140,13 +161,18 @@ class ContrastTerms:
                              "keep=('A',))")
         self.excess = ExcessViscosity(spaces, base.comm)
         self.base, self.contrast, self.timer = base, contrast, timer
+        #: lattice indices of the excess's nodes (None if they are not all lattice nodes)
+        self.lattice = distance.lattice_index(self.excess.points, contrast.h, contrast.L)
         self.set(_nowhere)  # no bodies: mu_out everywhere
 
     def set(self, indicator: Indicator) -> None:
         """theta(x) from now on (2.74)."""
         c = self.contrast
         with self.timer("viscosity"):
-            self.w = (c.mu_in - c.mu_out) * indicator(self.excess.points)
+            on_lattice = getattr(indicator, "on_lattice", None)
+            theta = on_lattice(*self.lattice) if on_lattice and self.lattice else \
+                indicator(self.excess.points)
+            self.w = (c.mu_in - c.mu_out) * theta
             # collective: the assembly of the excess runs on every rank or on none
             self.w_any = self.base.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
 
@@ -226,7 +252,8 @@ class ConstantLHSStokes(_ContrastStokes):
     def __init__(self, solver: StokesSolver, terms: ContrastTerms, timer: Timer,
                  u0: np.ndarray | None = None, tol: float = 1e-10):
         super().__init__(solver, terms, timer, u0, tol)
-        self.traits = FlowTraits(stationary=False, linear=True)
+        self.traits = FlowTraits(stationary=False, linear=True,
+                                 quasi_static=solver.params.alpha == 0)
         self._lag: tuple | None = None
 
     def set_indicator(self, indicator: Indicator) -> None:

@@ -16,6 +16,11 @@ The distance is exact only within a band about the membranes (``theta`` needs no
 ``band = 2h``): farther points get ``+band`` inside a cell, ``-band`` outside. Candidate segments
 come from a k-d tree on the segment midpoints, inside/outside from ``matplotlib.path.Path``
 restricted to each ring image's bounding box.
+
+On the uniform velocity lattice (points x = i h, y = j h, the nodes of the flow spaces, DESIGN.md
+§3) ``indicator`` takes a faster route with the same result (``lattice_signed_distance``): each
+segment visits only the lattice nodes of its own band-grown box, and inside/outside is the
+parity of the membrane's crossings of each lattice row (a scan line), without trees or paths.
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ import numpy as np
 from matplotlib.path import Path
 from scipy.spatial import cKDTree
 
-__all__ = ["heaviside", "signed_distance", "viscosity", "indicator"]
+__all__ = ["heaviside", "signed_distance", "viscosity", "indicator", "lattice_signed_distance",
+           "lattice_indicator", "lattice_index"]
 
 
 def heaviside(d: np.ndarray, h: float) -> np.ndarray:
@@ -184,6 +190,92 @@ def viscosity(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float
     return mu_out + (mu_in - mu_out) * theta
 
 
+def lattice_index(points: np.ndarray, h: float, L: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(i, j) with points = (i h, j h), i wrapped into [0, L/h); None unless every point is a
+    lattice node (to 1e-9 h) and L is a whole number of lattice steps."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    nx = int(round(L / h))
+    if abs(nx * h - L) > 1e-9 * h or len(pts) == 0:
+        return None
+    q = pts / h
+    r = np.rint(q)
+    if np.abs(q - r).max() > 1e-9 or r[:, 1].min() < 0:
+        return None
+    return r[:, 0].astype(np.int64) % nx, r[:, 1].astype(np.int64)
+
+
+def _box_nodes(lo: np.ndarray, hi: np.ndarray, h: float, n_rows: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lattice nodes (columns c unwrapped, rows r) in the boxes [lo_s, hi_s] (S, 2), on a
+    fixed stencil per box: (S, m) arrays c, r and a mask of the nodes really in the box."""
+    c_lo, c_hi = np.ceil(lo[:, 0] / h).astype(np.int64), np.floor(hi[:, 0] / h).astype(np.int64)
+    r_lo = np.maximum(np.ceil(lo[:, 1] / h).astype(np.int64), 0)
+    r_hi = np.minimum(np.floor(hi[:, 1] / h).astype(np.int64), n_rows - 1)
+    mx, my = int(np.max(c_hi - c_lo, initial=0)) + 1, int(np.max(r_hi - r_lo, initial=0)) + 1
+    dc, dr = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
+    c = c_lo[:, None] + dc.ravel()[None, :]
+    r = r_lo[:, None] + dr.ravel()[None, :]
+    return c, r, (c <= c_hi[:, None]) & (r <= r_hi[:, None])
+
+
+def _lattice_unsigned(a: np.ndarray, b: np.ndarray, h: float, nx: int, n_rows: int,
+                      band: float, dist: np.ndarray) -> None:
+    """Lower ``dist`` (n_rows * nx, row-major) to the distance to the segments [a_s, b_s]
+    (unwrapped in x) wherever that is below ``band``."""
+    c, r, ok = _box_nodes(np.minimum(a, b) - band, np.maximum(a, b) + band, h, n_rows)
+    s = np.broadcast_to(np.arange(len(a))[:, None], c.shape)[ok]
+    px, py = c[ok] * h - a[s, 0], r[ok] * h - a[s, 1]
+    ab = b - a
+    len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), np.finfo(float).tiny)
+    t = np.clip((px * ab[s, 0] + py * ab[s, 1]) / len2[s], 0.0, 1.0)
+    d = np.hypot(px - t * ab[s, 0], py - t * ab[s, 1])
+    np.minimum.at(dist, r[ok] * nx + c[ok] % nx, d)
+
+
+def _lattice_inside(a: np.ndarray, b: np.ndarray, h: float, nx: int, n_rows: int,
+                    inside: np.ndarray) -> None:
+    """Mark in ``inside`` (n_rows, nx) the lattice nodes inside the closed polygon of the
+    segments [a_s, b_s] (one ring, unwrapped in x, narrower than the period): a node is inside
+    when an odd number of segments cross its row to its left (rows y_j with
+    min(a_y, b_y) <= y_j < max(a_y, b_y), the half-open rule that counts a vertex once)."""
+    lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+    r0 = np.floor(lo / h).astype(np.int64)
+    span = int(np.max(np.ceil(hi / h).astype(np.int64) - r0, initial=0)) + 1
+    r = r0[:, None] + np.arange(span)[None, :]
+    y = r * h
+    ok = (y >= lo[:, None]) & (y < hi[:, None]) & (r >= 0) & (r < n_rows)
+    s = np.broadcast_to(np.arange(len(a))[:, None], r.shape)[ok]
+    r, y = r[ok], y[ok]
+    xc = a[s, 0] + (y - a[s, 1]) * (b[s, 0] - a[s, 0]) / (b[s, 1] - a[s, 1])
+    t = np.floor(xc / h).astype(np.int64) + 1  # the first column right of the crossing
+    t[t * h <= xc] += 1
+    t[(t - 1) * h > xc] -= 1
+    c0 = int(np.floor(min(a[:, 0].min(), b[:, 0].min()) / h))
+    width = int(np.ceil(max(a[:, 0].max(), b[:, 0].max()) / h)) + 2 - c0
+    if width > nx:
+        raise ValueError("a membrane is wider than the channel's period")
+    toggles = np.zeros((n_rows, width + 1), dtype=np.int64)
+    np.add.at(toggles, (r, t - c0), 1)
+    parity = (np.cumsum(toggles, axis=1)[:, :width] % 2).astype(bool)
+    inside[:, (c0 + np.arange(width)) % nx] |= parity
+
+
+def lattice_signed_distance(rings: np.ndarray | list[np.ndarray], L: float, h: float,
+                            n_rows: int, band: float) -> np.ndarray:
+    """``signed_distance`` at every node (i h, j h) of the periodic lattice, i < L/h, j < n_rows,
+    as an (n_rows, L/h) array: the same values (exact within ``band``, +-band beyond), from each
+    segment's own band-grown box of nodes and a scan line per lattice row."""
+    nx = int(round(L / h))
+    dist = np.full(n_rows * nx, float(band))
+    inside = np.zeros((n_rows, nx), dtype=bool)
+    for ring in _as_rings(rings):
+        a, b = ring, np.roll(ring, -1, axis=0)
+        _lattice_unsigned(a, b, h, nx, n_rows, band, dist)
+        _lattice_inside(a, b, h, nx, n_rows, inside)
+    dist = dist.reshape(n_rows, nx)
+    return np.where(inside, dist, -dist)
+
+
 def indicator(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float,
               h: float) -> np.ndarray:
     """Smoothed cell indicator ``theta(d(x))`` of eq. (2.74) (eq. 2.75 with 0 out, 1 in).
@@ -197,8 +289,24 @@ def indicator(points: np.ndarray, rings: np.ndarray | list[np.ndarray], L: float
     -------
     np.ndarray
         ``(P,)`` values in ``[0, 1]``: 1 deep inside a cell, 0 far outside, 1/2 on a membrane.
+        Points that are all nodes (i h, j h) of the lattice take ``lattice_signed_distance``.
     """
-    return viscosity(points, rings, L, h, 0.0, 1.0)
+    ij = lattice_index(points, h, L) if _as_rings(rings) else None
+    if ij is None:
+        return viscosity(points, rings, L, h, 0.0, 1.0)
+    return lattice_indicator(rings, L, h, *ij)
+
+
+def lattice_indicator(rings: np.ndarray | list[np.ndarray], L: float, h: float,
+                      i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """``indicator`` at the lattice nodes (i h, j h) (index arrays, i in [0, L/h)): eq. 2.74 on
+    ``lattice_signed_distance``, its sine evaluated only within the band."""
+    band = 2.0 * h
+    d = lattice_signed_distance(rings, L, h, int(j.max(initial=0)) + 1, band)
+    theta = (d > 0).astype(float)
+    near = np.abs(d) < band
+    theta[near] = heaviside(d[near], h)
+    return theta[j, i]
 
 
 def _demo_timing() -> None:

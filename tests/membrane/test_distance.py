@@ -6,7 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fem_rbc.membrane.distance import heaviside, indicator, signed_distance, viscosity
+from fem_rbc.membrane.distance import (
+    heaviside,
+    indicator,
+    lattice_index,
+    lattice_signed_distance,
+    signed_distance,
+    viscosity,
+)
 
 L, H = 20.0, 10.0
 h = 0.2
@@ -232,3 +239,46 @@ def test_no_rings_gives_mu_out() -> None:
         np.testing.assert_array_equal(viscosity(p, none, L, h, 1.3, 7.0), np.full(50, 1.3))
         np.testing.assert_array_equal(indicator(p, none, L, h), np.zeros(50))
         np.testing.assert_array_equal(signed_distance(p, none, L, BAND), np.full(50, -BAND))
+
+
+# --- the lattice route (points on the velocity lattice) ---------------------------------------
+
+
+def lattice_points(n_rows: int = int(H / h) + 1) -> np.ndarray:
+    """Every node (i h, j h), i < L/h, j < n_rows, row by row."""
+    j, i = np.divmod(np.arange(n_rows * int(round(L / h))), int(round(L / h)))
+    return np.column_stack([i * h, j * h])
+
+
+@pytest.mark.parametrize("rings", [
+    [biconcave((10.0, 5.0))],
+    [notched_square((10.0, 5.0))],  # its notch floor lies on lattice row y = 5.0
+    [circle((0.5, 5.0), n=200)],  # across the periodic seam, nodes down to x = -2.3
+    [circle((0.5, 5.0), n=200) + np.array([2 * L, 0.0])],  # the same, unwrapped far right
+    [circle((6.0, 5.0), n=152), circle((6.0 + 2 * R + 0.5, 5.0), n=152)],  # gap < 2 band
+    [biconcave((L - 0.3, 1.0 + 0.5 * R))],  # near the wall and the seam
+])
+def test_lattice_route_equals_the_general_one(rings) -> None:
+    """At every lattice node: the scan-line/box route gives signed_distance's values (1e-12)
+    and the brute force's within the band; indicator takes it for lattice points."""
+    p = lattice_points()
+    d = lattice_signed_distance(rings, L, h, int(H / h) + 1, BAND).ravel()
+    np.testing.assert_allclose(d, signed_distance(p, rings, L, BAND), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d, np.clip(brute_force(p, rings, L), -BAND, BAND), rtol=0,
+                               atol=1e-12)
+    assert np.sum(d > -BAND) > 50 and np.sum(d == BAND) > 10  # band and interior both met
+    np.testing.assert_allclose(indicator(p, rings, L, h), heaviside(d, h), rtol=0, atol=1e-12)
+
+
+def test_lattice_index_only_for_lattice_points() -> None:
+    p = lattice_points()
+    i, j = lattice_index(p + np.array([L, 0.0]), h, L)  # x = L + i h wraps to i
+    np.testing.assert_array_equal(i * h, p[:, 0])
+    np.testing.assert_array_equal(j, np.rint(p[:, 1] / h))
+    assert lattice_index(p + np.array([0.3 * h, 0.0]), h, L) is None
+    assert lattice_index(p, h, L + 0.5 * h) is None  # L not a whole number of steps
+    # off-lattice points take the general route: the same values as signed_distance
+    q = points_near([biconcave((10.0, 5.0))], 500, seed=9)
+    np.testing.assert_allclose(indicator(q, [biconcave((10.0, 5.0))], L, h),
+                               heaviside(signed_distance(q, [biconcave((10.0, 5.0))], L, BAND),
+                                         h), rtol=0, atol=1e-15)
