@@ -43,7 +43,8 @@ def meta() -> dict:
 class Stepper:
     """One case built as fem_rbc.run builds it, stepped in blocks."""
 
-    def __init__(self, data: dict):
+    def __init__(self, data: dict, warm: int = 5):
+        """``warm``: steps taken (untimed, uncounted) before the first block."""
         cfg = cfgmod.from_dict(data)
         ph = scene.physics(cfg)
         cells = scene.build_cells(cfg)
@@ -52,7 +53,8 @@ class Stepper:
         self.coupling = b.coupling
         self.state = SimState(b.coupling.initial_flow(b.bodies), b.bodies)
         self.steps = 0
-        self.block(5)  # warm-up
+        if warm:
+            self.block(warm)
         self.timer.totals.clear()
         self.steps = 0
 

@@ -6,8 +6,11 @@
    its step limit); the cases are stepped in alternating blocks, each keeps its fastest block.
 2. ``steady``: the issue's target figure, wall time to the steady angle of cases/demo_shear.yaml
    at lambda = 5 (constant_lhs, the faster scheme: see 1) over the same at lambda = 1, both run
-   in this process, alternately twice, each keeping its faster run, at the demo's dt (5 us)
-   and at 20 us (end time 40 ms: lambda = 5 needs about twice the strain to settle).
+   in this process, alternately three times, each keeping its fastest run, at the demo's dt (5 us)
+   and at 20 us (end time 40 ms: lambda = 5 needs about twice the strain to settle).  The
+   machine's speed drifts by 20-30 % over a minute (2-core VM, measured), more than the
+   alternation evens out, so ``steady_interleaved`` also gives the coupling's wall time over
+   the very steps each run took, the two cases stepped alternately in blocks of 50 steps.
 3. ``accuracy`` (``--accuracy``): time to accuracy.  Both lambdas at dt = 2.5, 5, 10, 20 us; the
    steady angle converges at first order in dt (checked: the ratio of successive differences is
    reported), so theta* = 2 theta(2.5) - theta(5) (Richardson) is each lambda's reference and
@@ -31,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from particles import BASE, interleaved, meta  # noqa: E402
+from particles import BASE, Stepper, interleaved, meta  # noqa: E402
 
 from fem_rbc import config as cfgmod  # noqa: E402
 from fem_rbc.run import run_case  # noqa: E402
@@ -74,7 +77,7 @@ def steady(lam: float, dt_ms: float = 5e-3) -> dict:
             "steady_angle_deg": r.summary.get("steady_angle_deg")}
 
 
-def fastest_pair(dt_ms: float, rounds: int = 2) -> tuple[dict, dict]:
+def fastest_pair(dt_ms: float, rounds: int = 3) -> tuple[dict, dict]:
     """steady() of lambda 1 and 5 run alternately ``rounds`` times, each lambda's fastest kept
     (a change of load on a shared machine then hits both alike)."""
     best: dict[float, dict] = {}
@@ -84,6 +87,28 @@ def fastest_pair(dt_ms: float, rounds: int = 2) -> tuple[dict, dict]:
             if lam not in best or r["wall_s"] < best[lam]["wall_s"]:
                 best[lam] = r
     return best[1.0], best[5.0]
+
+
+def interleaved_to_steady(one: dict, five: dict, block: int = 50) -> dict:
+    """The coupling's wall time over the steps each lambda takes to its steady angle (the
+    runs ``one`` and ``five``), the two cases stepped alternately in blocks of ``block`` steps
+    from the same start as the runs: a noise-robust reading of the same ratio (a change of the
+    machine's speed hits both alike)."""
+    data = cfgmod.to_dict(cfgmod.load(ROOT / "cases" / "demo_shear.yaml",
+                                      [f"time.dt_ms={one['dt_ms']}"]))
+    steppers = {lam: Stepper(dict(data, fluid=dict(data["fluid"], viscosity_ratio=lam)), warm=0)
+                for lam in (1.0, 5.0)}
+    todo = {1.0: one["steps"], 5.0: five["steps"]}
+    wall = {1.0: 0.0, 5.0: 0.0}
+    while any(todo.values()):
+        for lam, st in steppers.items():
+            n = min(block, todo[lam])
+            if n:
+                wall[lam] += st.block(n) * n
+                todo[lam] -= n
+    return {"lambda1_steps": one["steps"], "lambda5_steps": five["steps"],
+            "lambda1_step_wall_s": wall[1.0], "lambda5_step_wall_s": wall[5.0],
+            "ratio": wall[5.0] / wall[1.0]}
 
 
 DTS_MS = (2.5e-3, 5e-3, 1e-2, 2e-2)
@@ -129,6 +154,9 @@ def main() -> None:
             print(json.dumps({**m, "bench": "steady", "case": "demo_shear", "dt_ms": dt_ms,
                               "scheme": "constant_lhs", "lambda1": one, "lambda5": five,
                               "ratio": five["wall_s"] / one["wall_s"]}), flush=True)
+            print(json.dumps({**m, "bench": "steady_interleaved", "case": "demo_shear",
+                              "dt_ms": dt_ms, "scheme": "constant_lhs",
+                              **interleaved_to_steady(one, five)}), flush=True)
 
 
 if __name__ == "__main__":

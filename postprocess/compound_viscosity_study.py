@@ -5,13 +5,19 @@ lambda at which the plain cell tilts as much, drawn against the dissertation's f
 cubic, eq. 5.5 power law).
 
     python postprocess/compound_viscosity_study.py --out results/viscosity_contrast [--jobs 2]
-           [--plot-only]
+           [--plot-only] [--ppu 64 [--n-nodes 122]]
 
 Both families run cases/viscosity_contrast_shear.yaml (30 x 30 um, 500/s) in the folder of the
 lambda study (postprocess/viscosity_contrast_study.py: runs it made are reused): the plain cell
 at lambda = 1, 1.25, 1.5, 2, 3, 5 and the compound cells at lambda = 1.  lambda_eff is the linear
 interpolation of lambda against the angle (monotone in lambda; a compound angle above the
 lambda = 1 angle or below the last gives no value).  Writes compound_viscosity.csv and .png.
+
+``--ppu`` (and ``--height-um``) run both families on a finer grid (the dissertation's 64 points
+per 10 um), the physics fixed (viscosity_contrast_study.at_resolution: membrane nodes 76 ppu /
+40 with the continuum moduli kept; the inclusion's boundary points follow h by themselves);
+the runs and the outputs carry the tag ``_ppuN`` (``compound_viscosity_ppu64.csv`` and
+``.png``).
 """
 
 from __future__ import annotations
@@ -28,7 +34,15 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from study_runs import Run, basic_parser, launch_all, write_csv  # noqa: E402
-from viscosity_contrast_study import CASE, DT_MS, END_MS, read_run  # noqa: E402
+from viscosity_contrast_study import (  # noqa: E402
+    CASE,
+    DT_MS,
+    END_MS,
+    _where,
+    read_run,
+    refined,
+    resolution_args,
+)
 from viscosity_contrast_study import runs as lambda_runs  # noqa: E402
 
 from fem_rbc.analysis import theory  # noqa: E402
@@ -59,8 +73,11 @@ def angle(run: Run, out: Path) -> float | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = basic_parser(__doc__, "viscosity_contrast").parse_args(argv)
-    plain, comp = lambda_runs([S_STAR], LAMBDAS), compound_runs()
+    ap = basic_parser(__doc__, "viscosity_contrast")
+    resolution_args(ap)
+    args = ap.parse_args(argv)
+    (plain, tag), (comp, _) = (refined(lambda_runs([S_STAR], LAMBDAS), args),
+                               refined(compound_runs(), args))
     if not args.plot_only:
         launch_all(plain + comp, args.out, args.jobs, False)
     curve = [(r.params["lam"], angle(r, args.out)) for r in plain]
@@ -77,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                      "lambda_eff": None if a is None else lambda_eff(a, lams, angs),
                      "eq_5_4": float(theory.effective_viscosity_cubic(phi)),
                      "eq_5_5": float(theory.effective_viscosity_ratio(phi))})
-    write_csv(args.docs / "compound_viscosity.csv", rows)
+    write_csv(args.docs / f"compound_viscosity{tag}.csv", rows)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
     a1.plot(lams, angs, "o-", label="plain cell, lambda")
     a1.set_xlabel("lambda")
@@ -91,10 +108,10 @@ def main(argv: list[str] | None = None) -> int:
     a2.set_xlabel("filling fraction Phi")
     a2.set_ylabel("effective lambda")
     a2.legend(fontsize=8)
-    fig.suptitle("§5.2: effective viscosity ratio of a compound cell (30x30 um, 500/s)",
-                 fontsize=9)
+    fig.suptitle(f"§5.2: effective viscosity ratio of a compound cell ({_where(comp[0])}, "
+                 "500/s)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(args.docs / "compound_viscosity.png", dpi=130)
+    fig.savefig(args.docs / f"compound_viscosity{tag}.png", dpi=130)
     plt.close(fig)
     for x in rows:
         print(x)

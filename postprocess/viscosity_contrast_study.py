@@ -21,7 +21,10 @@ lambda; Keller-Skalak's lambda* = 2p/(p - 1) (REFERENCE.md, the ellipse of equal
 beside it.  Re-plotted from the folders without re-running (--plot-only).
 
 Writes into --docs: viscosity_contrast_angles.csv, viscosity_contrast_angles.png (Fig. 5.3),
-viscosity_contrast_shapes.png (Fig. 5.2: final outlines over s* x lambda).
+viscosity_contrast_shapes.png (Fig. 5.2: final outlines over s* x lambda).  ``--ppu 64
+--height-um 50`` runs the dissertation's 30 x 50 um at 64 points per 10 um with the physics
+fixed (membrane nodes 76 ppu / 40, continuum moduli kept); its runs and outputs carry the tag
+``_ppu64_H50``.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from study_runs import Run, launch_all, write_csv  # noqa: E402
 
+from fem_rbc import units  # noqa: E402
 from fem_rbc.analysis import theory  # noqa: E402
 from fem_rbc.analysis.measures import shear_motion as classify  # noqa: E402
 from fem_rbc.analysis.measures import transition  # noqa: E402
@@ -66,6 +70,49 @@ def runs(s_stars, lams, end_ms: float = END_MS) -> list[Run]:
     return out
 
 
+def at_resolution(runs: list[Run], ppu: int, n_nodes: int, height_um: float | None = None
+                  ) -> list[Run]:
+    """The runs on a grid of ``ppu`` points per 10 um (and a channel ``height_um`` high, the
+    cell at its centre) with membranes of ``n_nodes`` nodes, the spring constants scaled so
+    that the continuum moduli stay the case's (fem_rbc.units.continuum_multiples): the same
+    physics, resolved more finely.  Names get ``_ppuN`` (and ``_H<height>``)."""
+    kbm, klm = units.continuum_multiples(n_nodes)
+    cell = f"cells=[{{n_nodes: {n_nodes}, k_b_multiple: {kbm!r}, k_l_multiple: {klm!r}, "
+    tag = f"_ppu{ppu}" + ("" if height_um is None else f"_H{height_um:g}")
+    extra = [f"channel.points_per_10um={ppu}"]
+    if height_um is not None:
+        extra.append(f"channel.height_um={height_um!r}")
+    out = []
+    for r in runs:
+        sets = [x.replace("cells=[{", cell) for x in r.sets]
+        if height_um is not None:
+            sets = [x.replace("center_um: [15.0, 15.0]", f"center_um: [15.0, {height_um / 2!r}]")
+                    for x in sets]
+        out.append(Run(r.name + tag, r.case, dict(r.params, ppu=ppu, height_um=height_um),
+                       [*sets, *extra]))
+    return out
+
+
+def resolution_args(ap: argparse.ArgumentParser) -> None:
+    """--ppu, --n-nodes and --height-um of the studies on this case."""
+    ap.add_argument("--ppu", type=int, default=None,
+                    help="points per 10 um (default: the case's 40; the dissertation's: 64)")
+    ap.add_argument("--n-nodes", type=int, default=None,
+                    help="membrane nodes with --ppu (default: 76 ppu / 40, the case's l0/h)")
+    ap.add_argument("--height-um", type=float, default=None,
+                    help="channel height (default: the case's 30; the dissertation's: 50)")
+
+
+def refined(runs: list[Run], args) -> tuple[list[Run], str]:
+    """The runs at the resolution of ``args`` (resolution_args) and the outputs' name tag."""
+    if not args.ppu and args.height_um is None:
+        return runs, ""
+    ppu = args.ppu or 40
+    n = args.n_nodes or int(round(76 * ppu / 40))
+    out = at_resolution(runs, ppu, n, args.height_um)
+    return out, out[0].name[len(runs[0].name):] if runs else ""
+
+
 def read_run(folder: Path) -> tuple[dict, str] | None:
     """(summary, motion) of a run folder (:func:`classify`), or None if it has no summary."""
     s = read_summary(folder)
@@ -88,7 +135,13 @@ def row(run: Run, out: Path) -> dict | None:
             "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s")}
 
 
-def plot_angles(rows: list[dict], path: Path) -> None:
+def _where(run: Run) -> str:
+    """The domain and grid of a run, for titles."""
+    return (f"30 x {run.params.get('height_um') or 30:g} um, "
+            f"{run.params.get('ppu') or 40} points per 10 um")
+
+
+def plot_angles(rows: list[dict], path: Path, where: str = "") -> None:
     fig, ax = plt.subplots(figsize=(6, 4.3))
     lam_fine = np.linspace(1.0, 10.0, 181)
     for s in sorted({x["s_star"] for x in rows}):
@@ -104,8 +157,8 @@ def plot_angles(rows: list[dict], path: Path) -> None:
                 ax.plot(x["lambda"], 0.0, "x", color=line.get_color())
     ax.set_xlabel("viscosity ratio lambda = mu_in / mu_out")
     ax.set_ylabel("steady inclination angle [deg]")
-    ax.set_title("Tank-treading angle vs lambda (§5.1; dashed: 2D Keller-Skalak;\n"
-                 "x: tumbling)", fontsize=9)
+    ax.set_title(f"Tank-treading angle vs lambda (§5.1, {where};\n"
+                 "dashed: 2D Keller-Skalak; x: tumbling)", fontsize=9)
     ax.set_ylim(bottom=-2)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -150,16 +203,17 @@ def main(argv: list[str] | None = None) -> int:
                     help="simulated time (a longer one resumes the runs) [ms]")
     ap.add_argument("--force", action="store_true", help="re-run finished runs")
     ap.add_argument("--plot-only", action="store_true", help="only re-plot from the folders")
+    resolution_args(ap)
     args = ap.parse_args(argv)
-    todo = runs(args.s_star, args.lam, args.end_ms)
+    todo, tag = refined(runs(args.s_star, args.lam, args.end_ms), args)
     if not args.plot_only:
         launch_all(todo, args.out, args.jobs, args.force)
     rows = [r for r in (row(x, args.out) for x in todo) if r is not None]
     if not rows:
         raise SystemExit(f"{args.out}: no finished runs to plot")
-    write_csv(args.docs / "viscosity_contrast_angles.csv", rows)
-    plot_angles(rows, args.docs / "viscosity_contrast_angles.png")
-    plot_shapes(todo, args.out, args.docs / "viscosity_contrast_shapes.png")
+    write_csv(args.docs / f"viscosity_contrast_angles{tag}.csv", rows)
+    plot_angles(rows, args.docs / f"viscosity_contrast_angles{tag}.png", _where(todo[0]))
+    plot_shapes(todo, args.out, args.docs / f"viscosity_contrast_shapes{tag}.png")
     for s in sorted({x["s_star"] for x in rows}):
         last, first = transition(rows, s)
         print(f"s* {s}: tank-treading up to lambda {last}, tumbling from {first}; KS lambda* "

@@ -55,6 +55,9 @@ class BodySet:
     interaction: Interaction | None = None
     markers: np.ndarray = field(init=False, repr=False, compare=False)
     offsets: np.ndarray = field(init=False, repr=False, compare=False)
+    #: forces() of this (immutable) set, computed once: a step that spreads the moved bodies'
+    #: forces (eq. 2.21) and the next step's implicit solve then share one evaluation
+    _forces: np.ndarray | None = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         sizes = [len(b.markers) for b in self.bodies]
@@ -74,9 +77,13 @@ class BodySet:
         return parts
 
     def forces(self) -> np.ndarray:
-        """The forces of the bodies on the fluid plus the interaction's, (M, 2)."""
-        parts = self.body_forces()
-        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+        """The forces of the bodies on the fluid plus the interaction's, (M, 2): a copy of the
+        set's own, computed on the first call."""
+        if self._forces is None:
+            parts = self.body_forces()
+            object.__setattr__(self, "_forces", parts[0] if len(parts) == 1 else
+                               np.concatenate(parts))
+        return self._forces.copy()
 
     def force_blocks(self) -> list[np.ndarray]:
         """dF/dX, one square block per cell (particles have none); the interaction's node

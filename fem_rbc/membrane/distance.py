@@ -204,32 +204,25 @@ def lattice_index(points: np.ndarray, h: float, L: float) -> tuple[np.ndarray, n
     return r[:, 0].astype(np.int64) % nx, r[:, 1].astype(np.int64)
 
 
-def _box_nodes(lo: np.ndarray, hi: np.ndarray, h: float, n_rows: int
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The lattice nodes (columns c unwrapped, rows r) in the boxes [lo_s, hi_s] (S, 2), on a
-    fixed stencil per box: (S, m) arrays c, r and a mask of the nodes really in the box."""
-    c_lo, c_hi = np.ceil(lo[:, 0] / h).astype(np.int64), np.floor(hi[:, 0] / h).astype(np.int64)
-    r_lo = np.maximum(np.ceil(lo[:, 1] / h).astype(np.int64), 0)
-    r_hi = np.minimum(np.floor(hi[:, 1] / h).astype(np.int64), n_rows - 1)
-    mx, my = int(np.max(c_hi - c_lo, initial=0)) + 1, int(np.max(r_hi - r_lo, initial=0)) + 1
-    dc, dr = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
-    c = c_lo[:, None] + dc.ravel()[None, :]
-    r = r_lo[:, None] + dr.ravel()[None, :]
-    return c, r, (c <= c_hi[:, None]) & (r <= r_hi[:, None])
-
-
 def _lattice_unsigned(a: np.ndarray, b: np.ndarray, h: float, nx: int, n_rows: int,
                       band: float, dist: np.ndarray) -> None:
     """Lower ``dist`` (n_rows * nx, row-major) to the distance to the segments [a_s, b_s]
-    (unwrapped in x) wherever that is below ``band``."""
-    c, r, ok = _box_nodes(np.minimum(a, b) - band, np.maximum(a, b) + band, h, n_rows)
-    s = np.broadcast_to(np.arange(len(a))[:, None], c.shape)[ok]
-    px, py = c[ok] * h - a[s, 0], r[ok] * h - a[s, 1]
-    ab = b - a
-    len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), np.finfo(float).tiny)
-    t = np.clip((px * ab[s, 0] + py * ab[s, 1]) / len2[s], 0.0, 1.0)
-    d = np.hypot(px - t * ab[s, 0], py - t * ab[s, 1])
-    np.minimum.at(dist, r[ok] * nx + c[ok] % nx, d)
+    (unwrapped in x) wherever that is below ``band``: each segment meets the lattice nodes of
+    its band-grown box, on a stencil of the largest box's size (masked to its own)."""
+    lo = np.ceil((np.minimum(a, b) - band) / h).astype(np.int64)  # (S, 2): first column, row
+    hi = np.floor((np.maximum(a, b) + band) / h).astype(np.int64)
+    np.maximum(lo[:, 1], 0, out=lo[:, 1])
+    np.minimum(hi[:, 1], n_rows - 1, out=hi[:, 1])
+    mx, my = (hi - lo).max(axis=0, initial=0) + 1
+    c = lo[:, 0, None, None] + np.arange(mx)[None, :, None]  # (S, mx, 1)
+    r = lo[:, 1, None, None] + np.arange(my)[None, None, :]  # (S, 1, my)
+    ok = (c <= hi[:, 0, None, None]) & (r <= hi[:, 1, None, None])
+    ab = (b - a)[:, :, None, None]
+    px, py = c * h - a[:, 0, None, None], r * h - a[:, 1, None, None]
+    len2 = np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, np.finfo(float).tiny)
+    t = np.clip((px * ab[:, 0] + py * ab[:, 1]) / len2, 0.0, 1.0)
+    d = np.hypot(px - t * ab[:, 0], py - t * ab[:, 1])
+    np.minimum.at(dist, (r * nx + c % nx)[ok], d[ok])
 
 
 def _lattice_inside(a: np.ndarray, b: np.ndarray, h: float, nx: int, n_rows: int,
@@ -244,9 +237,9 @@ def _lattice_inside(a: np.ndarray, b: np.ndarray, h: float, nx: int, n_rows: int
     r = r0[:, None] + np.arange(span)[None, :]
     y = r * h
     ok = (y >= lo[:, None]) & (y < hi[:, None]) & (r >= 0) & (r < n_rows)
-    s = np.broadcast_to(np.arange(len(a))[:, None], r.shape)[ok]
-    r, y = r[ok], y[ok]
-    xc = a[s, 0] + (y - a[s, 1]) * (b[s, 0] - a[s, 0]) / (b[s, 1] - a[s, 1])
+    slope = (b[:, 0] - a[:, 0]) / np.where(hi > lo, b[:, 1] - a[:, 1], 1.0)
+    xc = (a[:, 0, None] + (y - a[:, 1, None]) * slope[:, None])[ok]
+    r = r[ok]
     t = np.floor(xc / h).astype(np.int64) + 1  # the first column right of the crossing
     t[t * h <= xc] += 1
     t[(t - 1) * h > xc] -= 1
