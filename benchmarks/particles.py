@@ -43,13 +43,14 @@ def meta() -> dict:
 class Stepper:
     """One case built as fem_rbc.run builds it, stepped in blocks."""
 
-    def __init__(self, data: dict, warm: int = 5):
-        """``warm``: steps taken (untimed, uncounted) before the first block."""
+    def __init__(self, data: dict, warm: int = 5, comm: MPI.Comm = MPI.COMM_SELF):
+        """``warm``: steps taken (untimed, uncounted) before the first block; ``comm``: the
+        ranks the case runs on."""
         cfg = cfgmod.from_dict(data)
         ph = scene.physics(cfg)
         cells = scene.build_cells(cfg)
         self.timer = Timer()
-        b = build(cfg, ph, cells, MPI.COMM_SELF, self.timer, scene.build_particles(cfg, cells))
+        b = build(cfg, ph, cells, comm, self.timer, scene.build_particles(cfg, cells))
         self.coupling = b.coupling
         self.state = SimState(b.coupling.initial_flow(b.bodies), b.bodies)
         self.steps = 0

@@ -5,7 +5,8 @@
 # cell either way, R0/w = 0.19).  Stationary Stokes, the contrast by scheme 2.77 (constant_lhs)
 # under the large-step coupling at 0.005 strain per step (the coupling's edge at lambda = 5 is
 # 0.04-0.08, tests/test_viscosity_run.py).  postprocess/viscosity_contrast_study.py sweeps
-# s* = 0.481 ... 0.9 and lambda = 1 ... 10, until steady or 15 units of strain.
+# s* = 0.481 ... 0.9 and lambda = 1 ... 10, until steady or 15 units of strain; with
+# --ppu 64 --height-um 50 it runs the dissertation's domain and grid (physics fixed).
 name: viscosity_contrast_shear
 channel: {length_um: 30.0, height_um: 30.0, points_per_10um: 40}
 fluid: {density_g_cm3: 1.0, viscosity_g_cm_s: 0.012, viscosity_ratio: 5.0,

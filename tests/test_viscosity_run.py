@@ -34,7 +34,8 @@ def _run(folder, lam: float, dt_us: float, end_ms: float):
 def test_large_steps_hold_until_the_contrast_edge(comm_tmp, lam):
     """80 us steps (0.04 strain) run 6 ms at lambda = 1 and 5; 160 us runs at lambda = 1
     (measured: 6 ms) but not at 5, where the lagged contrast (applied with the mobility of the
-    mu_in operator) over-shoots within 10 steps (measured: step 5, |u| 10x the guard) and the
+    mu_in operator) over-shoots within 20 of the run's 37 steps (measured: step 10, |u| 3.5x the
+    guard; step 5 when the step took two flow solves) and the
     run stops cleanly: status unstable, the guard and dt named, the last good state kept."""
     assert _run(comm_tmp / "ok", lam, 80.0, 6.0).status == "finished"
     res = _run(comm_tmp / "edge", lam, 160.0, 6.0)
@@ -43,7 +44,7 @@ def test_large_steps_hold_until_the_contrast_edge(comm_tmp, lam):
         return
     assert res.status == "unstable" and "reduce time.dt_ms" in res.message
     failed = int(res.message.split("step ")[1].split(",")[0])
-    assert 0 < failed <= 10 and res.summary["steps"] == failed - 1
+    assert 0 < failed <= 20 and res.summary["steps"] == failed - 1
     ck = load_checkpoint(comm_tmp / "edge" / "checkpoint.npz")
     assert np.isfinite(ck["X"]).all() and np.isfinite(ck["u"]).all()
 

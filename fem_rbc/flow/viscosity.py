@@ -110,7 +110,8 @@ class ExcessViscosity:
     """E(w) = 2 (w D(u), D(v)) on the full velocity dofs, for a nodal w = mu - mu_out on the
     lattice (2.76): as a matrix, assembled with a fixed sparsity and gathered on rank 0; applied
     to a vector, from the element tensors of the cells where w is not zero
-    (fem_rbc.flow.cell_tensors: 0.1 against 1.3 ms for the UFL vector assembly, demo grid)."""
+    (fem_rbc.flow.cell_tensors: 0.2-0.3 against 1.3 ms for the UFL vector assembly, demo
+    grid)."""
 
     def __init__(self, spaces: FlowSpaces, comm: MPI.Comm):
         deg = 2 if spaces.element == "taylor_hood" else 1
@@ -124,7 +125,7 @@ class ExcessViscosity:
             return ufl.sym(ufl.grad(z))
 
         self.form = dolfinx.fem.form(2 * self.w * ufl.inner(D(u), D(v)) * ufl.dx)
-        self.A = dolfinx.fem.petsc.create_matrix(self.form)
+        self.A = None  # the matrix of E, made on the first ``matrix`` (variable only)
         self.b = self.u.vector.duplicate()  # ghosted like V
         self.points = self.W.tabulate_dof_coordinates()[:, :2]  # local nodes, ghosts too
         self.tensors = cell_tensors(self.W, spaces.V, deg, deg)
@@ -133,6 +134,8 @@ class ExcessViscosity:
     def matrix(self, w: np.ndarray) -> sp.csr_matrix | None:
         """E(w) (rank 0; None elsewhere) for w at ``points``."""
         self.w.x.array[:] = w
+        if self.A is None:
+            self.A = dolfinx.fem.petsc.create_matrix(self.form)
         self.A.zeroEntries()
         compat.assemble_matrix_into(self.A, self.form)
         self.A.assemble()

@@ -158,10 +158,9 @@ def lambda_analyse(results: dict[str, RunResult], figdir: Path) -> Finding:
     return Finding("reproduced" if ok else "differs", nums,
                    f"λ_eff differs from eq. 5.5 by {100 * worst:+.0f} % (rule: ≤ 25 %)"
                    if worst is not None else "no λ_eff within the curve",
-                   "" if ok else "resolution: the 4h-wide Peskin kernel smears the core over "
-                   "most of the gap to the membrane, so it drags the membrane more than a sharp "
-                   "one would (README §5.2); and confinement: the dissertation notes that a "
-                   "closer wall steepens the drop, and its fit is from 30 × 50 µm",
+                   "" if ok else "not found; not resolution or confinement alone: at the "
+                   "dissertation's 64 points per 10 µm and 30 × 50 µm (the full study, README "
+                   "§5.2) λ_eff − 1 falls by 13–25 % and stays 12–16 times eq. 5.5's",
                    save(fig, figdir / "lambda_eff.png"))
 
 
