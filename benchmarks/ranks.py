@@ -1,7 +1,8 @@
 """Ranks against one rank on a large channel (issue "many cells", item 5): 32 s* = 0.481 cells in
 a 400 x 40 um channel, Poiseuille at u_max = 2 cm/s, stationary Stokes, ``krylov`` at
 3.125 us.  One process per rank count (``mpirun -n K``), each timing its set-up and its fastest
-block of steps; ``--launch`` runs K = 1 and 2 one after the other and prints their ratio.
+block of steps; ``--launch`` runs K = 1 and 2 alternately (twice by default), keeps each K's
+fastest process and prints their ratio.
 
 Every rank assembles its part of the forms, the matrices are gathered on rank 0, which
 factorises and solves; the coupling (markers, per-cell mobilities, GMRES) runs on every rank
@@ -21,11 +22,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mpi4py import MPI  # noqa: E402
-from particles import Stepper, meta  # noqa: E402
-
 HERE = Path(__file__).resolve()
+sys.path.insert(0, str(HERE.parent))
 
 
 def scene(ppu: int, n_cells: int = 32, length: float = 400.0, height: float = 40.0) -> dict:
@@ -42,6 +40,10 @@ def scene(ppu: int, n_cells: int = 32, length: float = 400.0, height: float = 40
 
 
 def measure(ppu: int, steps: int, rounds: int) -> dict | None:
+    # here, not at the top: the launcher must not start MPI itself (mpirun then fails)
+    from mpi4py import MPI
+    from particles import Stepper
+
     comm = MPI.COMM_WORLD
     comm.Barrier()
     t0 = time.perf_counter()
@@ -61,15 +63,35 @@ def measure(ppu: int, steps: int, rounds: int) -> dict | None:
             "maxrss_mb_per_rank": rss, "parts": st.timer.per_step(st.steps)}
 
 
+def _meta() -> dict:
+    import datetime
+    import os
+    import platform
+
+    return {"machine": f"{platform.machine()} {os.cpu_count()} cpu",
+            "date": datetime.date.today().isoformat(), "loadavg_1min": os.getloadavg()[0]}
+
+
 def launch(args) -> None:
-    rows = {}
+    """K = 1 and 2 alternately ``args.repeat`` times (the machine's speed drifts), each K's
+    fastest process kept."""
+    rows: dict[int, dict] = {}
+    for _ in range(args.repeat):
+        for k in (1, 2):
+            cmd = ["mpirun", "--allow-run-as-root", "-n", str(k), sys.executable, str(HERE),
+                   "--ppu", str(args.ppu), "--steps", str(args.steps), "--rounds",
+                   str(args.rounds)]
+            done = subprocess.run(cmd, capture_output=True, text=True)
+            if done.returncode:
+                raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stdout[-1500:]}"
+                                 f"{done.stderr[-1500:]}")
+            out = done.stdout
+            row = json.loads(out.strip().splitlines()[-1])
+            if k not in rows or row["s_per_step"] < rows[k]["s_per_step"]:
+                rows[k] = row
     for k in (1, 2):
-        cmd = ["mpirun", "-n", str(k), sys.executable, str(HERE), "--ppu", str(args.ppu),
-               "--steps", str(args.steps), "--rounds", str(args.rounds)]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        rows[k] = json.loads(out.strip().splitlines()[-1])
         print(json.dumps(rows[k]), flush=True)
-    print(json.dumps({**meta(), "bench": "ranks_ratio", "grid": rows[1]["grid"],
+    print(json.dumps({**_meta(), "bench": "ranks_ratio", "grid": rows[1]["grid"],
                       "one_over_two_per_step": rows[1]["s_per_step"] / rows[2]["s_per_step"],
                       "one_over_two_setup": rows[1]["setup_s"] / rows[2]["setup_s"]}),
           flush=True)
@@ -81,13 +103,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--launch", action="store_true", help="run 1 and 2 ranks, print the ratio")
+    ap.add_argument("--repeat", type=int, default=2, help="with --launch: alternations")
     args = ap.parse_args()
     if args.launch:
         launch(args)
         return
     row = measure(args.ppu, args.steps, args.rounds)
     if row is not None:
-        print(json.dumps({**meta(), **row}), flush=True)
+        print(json.dumps({**_meta(), **row}), flush=True)
 
 
 if __name__ == "__main__":
