@@ -49,6 +49,17 @@ def cell_vertices(mesh):
     return arr.reshape(imap.size_local + imap.num_ghosts, -1)[: imap.size_local]
 
 
+def cell_dofs(space):
+    """(n_owned_cells, dofs_per_cell) local dof (block) indices of ``space``, in each cell's
+    element order (0.5: dofmap.list is an AdjacencyList, 0.9: an array)."""
+    import numpy as np
+
+    imap = space.mesh.topology.index_map(space.mesh.topology.dim)
+    dm = space.dofmap.list
+    arr = np.asarray(dm.array if hasattr(dm, "array") else dm)
+    return arr.reshape(imap.size_local + imap.num_ghosts, -1)[: imap.size_local]
+
+
 def assemble_matrix_into(A, form) -> None:
     """Add the compiled bilinear ``form`` into the PETSc matrix A (its sparsity fixed; the
     caller zeroes it and calls A.assemble())."""

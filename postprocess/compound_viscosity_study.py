@@ -38,7 +38,7 @@ from viscosity_contrast_study import (  # noqa: E402
     CASE,
     DT_MS,
     END_MS,
-    _where,
+    domain_label,
     read_run,
     refined,
     resolution_args,
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     a2.set_xlabel("filling fraction Phi")
     a2.set_ylabel("effective lambda")
     a2.legend(fontsize=8)
-    fig.suptitle(f"§5.2: effective viscosity ratio of a compound cell ({_where(comp[0])}, "
+    fig.suptitle(f"§5.2: effective viscosity ratio of a compound cell ({domain_label(comp[0])}, "
                  "500/s)", fontsize=9)
     fig.tight_layout()
     fig.savefig(args.docs / f"compound_viscosity{tag}.png", dpi=130)

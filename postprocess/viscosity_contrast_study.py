@@ -78,7 +78,7 @@ def at_resolution(runs: list[Run], ppu: int, n_nodes: int, height_um: float | No
     physics, resolved more finely.  Names get ``_ppuN`` (and ``_H<height>``)."""
     kbm, klm = units.continuum_multiples(n_nodes)
     cell = f"cells=[{{n_nodes: {n_nodes}, k_b_multiple: {kbm!r}, k_l_multiple: {klm!r}, "
-    tag = f"_ppu{ppu}" + ("" if height_um is None else f"_H{height_um:g}")
+    tag = resolution_tag(ppu, height_um)
     extra = [f"channel.points_per_10um={ppu}"]
     if height_um is not None:
         extra.append(f"channel.height_um={height_um!r}")
@@ -91,6 +91,11 @@ def at_resolution(runs: list[Run], ppu: int, n_nodes: int, height_um: float | No
         out.append(Run(r.name + tag, r.case, dict(r.params, ppu=ppu, height_um=height_um),
                        [*sets, *extra]))
     return out
+
+
+def resolution_tag(ppu: int, height_um: float | None) -> str:
+    """What at_resolution appends to run names (and the scripts to their outputs' names)."""
+    return f"_ppu{ppu}" + ("" if height_um is None else f"_H{height_um:g}")
 
 
 def resolution_args(ap: argparse.ArgumentParser) -> None:
@@ -109,8 +114,7 @@ def refined(runs: list[Run], args) -> tuple[list[Run], str]:
         return runs, ""
     ppu = args.ppu or 40
     n = args.n_nodes or int(round(76 * ppu / 40))
-    out = at_resolution(runs, ppu, n, args.height_um)
-    return out, out[0].name[len(runs[0].name):] if runs else ""
+    return at_resolution(runs, ppu, n, args.height_um), resolution_tag(ppu, args.height_um)
 
 
 def read_run(folder: Path) -> tuple[dict, str] | None:
@@ -135,7 +139,7 @@ def row(run: Run, out: Path) -> dict | None:
             "time_per_step_s": s.get("time_per_step_s"), "wall_time_s": s.get("wall_time_s")}
 
 
-def _where(run: Run) -> str:
+def domain_label(run: Run) -> str:
     """The domain and grid of a run, for titles."""
     return (f"30 x {run.params.get('height_um') or 30:g} um, "
             f"{run.params.get('ppu') or 40} points per 10 um")
@@ -212,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     if not rows:
         raise SystemExit(f"{args.out}: no finished runs to plot")
     write_csv(args.docs / f"viscosity_contrast_angles{tag}.csv", rows)
-    plot_angles(rows, args.docs / f"viscosity_contrast_angles{tag}.png", _where(todo[0]))
+    plot_angles(rows, args.docs / f"viscosity_contrast_angles{tag}.png", domain_label(todo[0]))
     plot_shapes(todo, args.out, args.docs / f"viscosity_contrast_shapes{tag}.png")
     for s in sorted({x["s_star"] for x in rows}):
         last, first = transition(rows, s)

@@ -97,14 +97,13 @@ class CellTensors:
             np.add.at(out, ud.ravel(), r.ravel())
 
 
-def _local_dofs(space, n_cells: int) -> np.ndarray:
-    """(cells, dofs) local dof indices of the first n_cells cells (blocked spaces: 2 n + c)."""
-    dm = space.dofmap
-    nodes = np.asarray(dm.list.array).reshape(-1, dm.dof_layout.num_dofs)[:n_cells]
-    bs = dm.index_map_bs
+def _local_dofs(space) -> np.ndarray:
+    """(owned cells, dofs) local dof indices (blocked spaces: bs n + c, dolfinx's order)."""
+    nodes = compat.cell_dofs(space)
+    bs = space.dofmap.index_map_bs
     if bs == 1:
         return nodes
-    return (bs * nodes[:, :, None] + np.arange(bs)).reshape(n_cells, -1)
+    return (bs * nodes[:, :, None] + np.arange(bs)).reshape(len(nodes), -1)
 
 
 def cell_tensors(W, V, deg_w: int, deg_u: int) -> CellTensors:
@@ -113,7 +112,7 @@ def cell_tensors(W, V, deg_w: int, deg_u: int) -> CellTensors:
     mesh = V.mesh
     verts = mesh.geometry.x[compat.cell_vertices(mesh)][:, :3, :2]  # (cells, 3, 2)
     n_cells = len(verts)
-    w_dofs, u_dofs = _local_dofs(W, n_cells), _local_dofs(V, n_cells)
+    w_dofs, u_dofs = _local_dofs(W), _local_dofs(V)
     xw = W.tabulate_dof_coordinates()[:, :2][w_dofs]  # (cells, k, 2)
     xu = V.tabulate_dof_coordinates()[:, :2][u_dofs[:, ::2] // 2]  # (cells, n, 2)
     scale = np.abs(verts[0, 1] - verts[0, 0]).max() if n_cells else 1.0

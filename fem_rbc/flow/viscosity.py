@@ -96,8 +96,6 @@ class MembraneIndicator:
         return distance.indicator(P, self.rings, self.L, self.h)
 
     def on_lattice(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        if not self.rings:
-            return np.zeros(len(i))
         return distance.lattice_indicator(self.rings, self.L, self.h, i, j)
 
 
@@ -176,7 +174,7 @@ class ContrastTerms:
             theta = on_lattice(*self.lattice) if on_lattice and self.lattice else \
                 indicator(self.excess.points)
             self.w = (c.mu_in - c.mu_out) * theta
-            # collective: the assembly of the excess runs on every rank or on none
+            # collective: the excess's ghost exchange and gather run on every rank or on none
             self.w_any = self.base.comm.allreduce(bool(self.w.any()), op=MPI.LOR)
 
     def remainder(self, u: np.ndarray) -> np.ndarray:
