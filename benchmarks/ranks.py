@@ -4,10 +4,11 @@ a 400 x 40 um channel, Poiseuille at u_max = 2 cm/s, stationary Stokes, ``krylov
 block of steps; ``--launch`` runs K = 1 and 2 alternately (twice by default), keeps each K's
 fastest process and prints their ratio.
 
-Every rank assembles its part of the forms, the matrices are gathered on rank 0, which
-factorises and solves; the coupling (markers, per-cell mobilities, GMRES) runs on every rank
-alike (fem_rbc.flow.stokes, README "Parallel runs"): the figure says what a second rank buys
-with that design.
+Every rank assembles its part of the forms and rank 0 reduces them; the fast solver's Fourier
+blocks are then split over the ranks (a slab decomposition: each rank transforms its rows in x and
+solves its wavenumbers, fem_rbc.flow.fast), and so are the cells' force blocks, self-mobilities
+and preconditioner blocks (fem_rbc.coupling.krylov); forces, spreading, interpolation and
+GMRES's vectors stay replicated (README "Parallel runs").
 
     python benchmarks/ranks.py --launch [--ppu 32] >> benchmarks/results/ranks.jsonl
 """
@@ -103,7 +104,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--launch", action="store_true", help="run 1 and 2 ranks, print the ratio")
-    ap.add_argument("--repeat", type=int, default=2, help="with --launch: alternations")
+    ap.add_argument("--repeat", type=int, default=3, help="with --launch: alternations")
     args = ap.parse_args()
     if args.launch:
         launch(args)

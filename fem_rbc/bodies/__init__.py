@@ -28,7 +28,10 @@ class Body(Protocol):
 
     def forces(self) -> np.ndarray: ...  # (M, 2) forces on the fluid
 
-    def force_blocks(self) -> Sequence[np.ndarray]: ...  # dF/dX, one square block per cell
+    n_blocks: int  # force blocks (cells) of the body
+
+    def force_blocks(self, cells: Sequence[int] | None = None) -> Sequence[np.ndarray]: ...
+    # dF/dX, one square block per cell (``cells``: only those, by index in the body)
 
     def moved(self, U: np.ndarray, dt: float) -> Body: ...  # X + dt U (eq. 2.25)
 
@@ -85,22 +88,34 @@ class BodySet:
                                np.concatenate(parts))
         return self._forces.copy()
 
-    def force_blocks(self) -> list[np.ndarray]:
+    def block_sizes(self) -> list[int]:
+        """The size 2N of every cell's force block, in marker order."""
+        return [2 * b.X.shape[1] for b in self.bodies for _ in range(b.n_blocks)]
+
+    def force_blocks(self, cells: Sequence[int] | None = None) -> list[np.ndarray]:
         """dF/dX, one square block per cell (particles have none); the interaction's node
-        blocks are added on the diagonal."""
-        blocks = [blk for b in self.bodies for blk in b.force_blocks()]
+        blocks are added on the diagonal.  ``cells``: only these cells' blocks (ascending
+        indices over all cells of the set), e.g. a rank's share."""
+        blocks, chosen, first = [], [], 0
+        for b in self.bodies:
+            want = range(b.n_blocks) if cells is None else \
+                [c - first for c in cells if first <= c < first + b.n_blocks]
+            if len(want):
+                blocks += list(b.force_blocks(None if cells is None else want))
+                chosen += [first + c for c in want]
+            first += b.n_blocks
         extra = None if self.interaction is None else self.interaction.node_blocks(self.bodies)
         if extra is None or not blocks:
             return blocks
-        out, k = [], 0
-        for blk in blocks:
-            n = len(blk) // 2
+        node0 = np.cumsum([0, *[s // 2 for s in self.block_sizes()]])
+        out = []
+        for blk, c in zip(blocks, chosen):
+            n, k = len(blk) // 2, node0[c]
             blk = blk.copy()
             for i in range(2):
                 for j in range(2):
                     blk[i::2, j::2][np.diag_indices(n)] += extra[k:k + n, i, j]
             out.append(blk)
-            k += n
         return out
 
     def moved(self, U: np.ndarray, dt: float) -> BodySet:

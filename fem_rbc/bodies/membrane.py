@@ -6,6 +6,7 @@ per cell, is what the linearly implicit coupling needs.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,9 +36,17 @@ class SpringMembrane:
         """F = -d(E_l + E_b + Gamma_s)/dX (eq. 2.12), (M, 2)."""
         return model.membrane_forces(self.X, self.params).reshape(-1, 2)
 
-    def force_blocks(self) -> np.ndarray:
-        """dF/dX per cell, (n_cells, 2N, 2N), interleaved order."""
-        return model.force_jacobian(self.X, self.params)
+    @property
+    def n_blocks(self) -> int:
+        """Cells, one force block each."""
+        return len(self.X)
+
+    def force_blocks(self, cells: Sequence[int] | None = None) -> np.ndarray:
+        """dF/dX per cell, (n_cells, 2N, 2N), interleaved order; ``cells``: only these
+        cells' blocks (their indices in this body)."""
+        if cells is None:
+            return model.force_jacobian(self.X, self.params)
+        return model.force_jacobian(self.X[list(cells)], self.params.take(cells))
 
     def moved(self, U: np.ndarray, dt: float) -> SpringMembrane:
         """X + dt U (eq. 2.25)."""

@@ -77,8 +77,10 @@ class RigidParticles:
         """lambda (M, 2): the multiplier force on the fluid from the last constraint solve."""
         return self.lam
 
-    def force_blocks(self) -> list[np.ndarray]:
-        return []  # rigid: no elastic forces
+    n_blocks = 0  # rigid: no elastic forces, no force blocks
+
+    def force_blocks(self, cells=None) -> list[np.ndarray]:
+        return []
 
     def moved(self, U: np.ndarray, dt: float) -> RigidParticles:
         """G + dt V_G, theta + dt omega with (V_G, omega) fitted to U (M, 2) by (2.36); fixed

@@ -64,71 +64,96 @@ class KrylovImplicit(GreensImplicit):
         self.caches: list[MobilityCache] = []
         self._cache_sizes: list[int] = []
         self._age = 0
+        #: the ranks that share the per-cell work (each the blocks of its own cells)
+        self.comm = flow.spaces.mesh.comm
+
+    def owned(self, n_cells: int) -> range:
+        """The cells whose blocks this rank computes: a contiguous range, the cells split as
+        evenly as they go over the ranks (every rank runs GMRES alike on the gathered
+        preconditioner)."""
+        counts = [len(c) for c in np.array_split(np.arange(n_cells), self.comm.size)]
+        start = sum(counts[: self.comm.rank])
+        return range(start, start + counts[self.comm.rank])
 
     def _mobility(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
         """M f = J R S f for marker forces f (2 M,), interleaved."""
         self.solves += 1
+        if hasattr(self.flow, "marker_response"):  # the load and velocity on the lattice
+            W = self.transfer.weights(X)
+            with self.timer("solve"):
+                return self.flow.marker_response(W, f.reshape(-1, 2)).ravel()
         load = self.transfer.spread(X, f.reshape(-1, 2))
         with self.timer("solve"):
             u = self.flow.response(load)
         return self.transfer.interpolate(X, u).ravel()
 
-    def _cell_blocks(self, X: np.ndarray, blocks: list[np.ndarray]) -> list[np.ndarray]:
-        """Each cell's self-mobility M_cc, computed again every ``refresh`` steps (with
-        ``cache``: from each cell's MobilityCache)."""
-        sizes = [len(b) for b in blocks]
+    def _cell_blocks(self, X: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
+        """The self-mobility M_cc of each cell this rank owns (``sizes``: every cell's 2N),
+        computed again every ``refresh`` steps (with ``cache``: from each cell's
+        MobilityCache)."""
+        own = self.owned(len(sizes))
+        cols = [c for k, c in enumerate(spans([n // 2 for n in sizes])) if k in own]
+        mine = [sizes[k] for k in own]
         if self._M_cells is None or self._age >= self.refresh_every or \
-                sizes != [len(m) for m in self._M_cells]:
-            if self.cache and sizes != self._cache_sizes:  # the cells changed: new caches
-                self.caches, self._cache_sizes = [MobilityCache(self.greens) for _ in blocks], sizes
+                mine != [len(m) for m in self._M_cells]:
+            if self.cache and mine != self._cache_sizes:  # the cells changed: new caches
+                self.caches, self._cache_sizes = [MobilityCache(self.greens) for _ in mine], mine
             mobility = [c.mobility for c in self.caches] if self.cache else \
-                [self.greens.mobility] * len(blocks)
+                [self.greens.mobility] * len(mine)
             W = self.transfer.weights(X).tocsc()
             with self.timer("mobility"):  # the cell's markers: half its interleaved rows
-                self._M_cells = [mob(W[:, c]) for mob, c in
-                                 zip(mobility, spans([n // 2 for n in sizes]))]
+                self._M_cells = [mob(W[:, c]) for mob, c in zip(mobility, cols)]
             self._age = 0
         self._age += 1
         return self._M_cells
 
-    def _preconditioner(self, X, blocks, dt) -> spla.LinearOperator:
-        """(I - dt M_cc K_c)^-1 per cell, the identity on markers without a block."""
-        M_cells = self._cell_blocks(X, blocks)
-        with self.timer("implicit_solve"):
-            lus = [sla.lu_factor(np.eye(len(K)) - dt * M @ K) for M, K in zip(M_cells, blocks)]
-        n, cells = 2 * len(X), spans([len(b) for b in blocks])
+    def _per_cell(self, sizes: list[int], blocks: list[np.ndarray], apply,
+                  identity: bool) -> callable:
+        """v -> the vector of apply(block, v_c) over every cell c: each rank applies its own
+        cells' ``blocks`` (those of ``owned``), the results gathered on every rank; rows
+        without a block are passed through (``identity``) or zero."""
+        cells = spans(sizes)
+        mine = [cells[k] for k in self.owned(len(sizes))]
 
-        def apply(r: np.ndarray) -> np.ndarray:
-            out = np.array(r, dtype=float).ravel()
-            for lu, c in zip(lus, cells):
-                out[c] = sla.lu_solve(lu, out[c])
+        def op(v: np.ndarray) -> np.ndarray:
+            v = np.asarray(v, dtype=float).ravel()
+            out = v.copy() if identity else np.zeros_like(v)
+            parts = [apply(blk, v[c]) for blk, c in zip(blocks, mine)]
+            if self.comm.size > 1:  # every rank's cells, in cell order
+                parts = [x for got in self.comm.allgather(parts) for x in got]
+            for x, c in zip(parts, cells):
+                out[c] = x
             return out
 
-        return spla.LinearOperator((n, n), matvec=apply)
+        return op
+
+    def _preconditioner(self, X, sizes, blocks, dt) -> spla.LinearOperator:
+        """(I - dt M_cc K_c)^-1 per cell, the identity on markers without a block; each rank
+        factorises and applies its own cells' (``blocks``: their K_c)."""
+        M_cells = self._cell_blocks(X, sizes)
+        with self.timer("implicit_solve"):
+            lus = [sla.lu_factor(np.eye(len(K)) - dt * M @ K) for M, K in zip(M_cells, blocks)]
+        n = 2 * len(X)
+        return spla.LinearOperator((n, n), matvec=self._per_cell(sizes, lus, sla.lu_solve, True))
 
     def velocity(self, bodies: BodySet, u_bg: np.ndarray, carries_load: bool = False
                  ) -> tuple[np.ndarray, np.ndarray | None]:
         """The mean velocity of the linearly implicit step (M, 2), by GMRES (module doc);
-        ``carries_load`` as in GreensImplicit.velocity (the right-hand side is then J u^n)."""
+        ``carries_load`` as in GreensImplicit.velocity (the right-hand side is then J u^n).
+        The force blocks K_c and the preconditioner's blocks are each rank's own cells'."""
         if bodies.particle_rows() is not None:
             raise ValueError("ib.scheme krylov cannot carry rigid particles")
         X, dt = bodies.markers, self.flow.dt
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
+        sizes = bodies.block_sizes()
         with self.timer("membrane"):
             F = bodies.forces().ravel()
-            blocks = bodies.force_blocks()
+            blocks = bodies.force_blocks(self.owned(len(sizes)))
         rhs = U_bg if carries_load else U_bg + self._mobility(X, F)
-        cells = spans([len(b) for b in blocks])
-
-        def K(v: np.ndarray) -> np.ndarray:
-            out = np.empty_like(v)
-            for blk, c in zip(blocks, cells):
-                out[c] = blk @ v[c]
-            return out
-
+        K = self._per_cell(sizes, blocks, np.dot, False)
         n = len(rhs)
-        A = spla.LinearOperator((n, n), matvec=lambda v: v - dt * self._mobility(X, K(v.ravel())))
-        P = self._preconditioner(X, blocks, dt)
+        A = spla.LinearOperator((n, n), matvec=lambda v: v - dt * self._mobility(X, K(v)))
+        P = self._preconditioner(X, sizes, blocks, dt)
         from fem_rbc import compat  # scipy's GMRES keywords (compat imports dolfinx: lazily)
 
         U, info, self.iterations = compat.gmres(A, rhs, P, self.rtol, x0=P @ rhs)

@@ -42,7 +42,7 @@ def stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> FlowModel:
     if cfg.fluid.viscosity_ratio != 1.0:
         return contrast_model(cfg.fluid.viscosity_scheme, spaces, params,
                               _contrast(cfg, ph, grid), timer, comm, u0)
-    return StokesModel(StokesSolver(spaces, params, comm), timer, u0)
+    return StokesModel(StokesSolver(spaces, params, comm, distribute=True), timer, u0)
 
 
 def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavierStokes:

@@ -17,7 +17,8 @@ conjugate), so a solve is one real FFT, n_col/2 + 1 banded solves (block LU, bat
 wavenumbers) and one inverse FFT.  This is the structure the dissertation's FISHPAK solver
 used (§2.6.2).
 
-Pure numpy/scipy: the callers give the matrix and, for every unknown, its column and a key that
+Pure numpy/scipy (an mpi4py communicator, if given, splits the wavenumbers over its ranks: each
+factorises and solves its own, one allgather per solve): the callers give the matrix and, for every unknown, its column and a key that
 orders it in y (fem_rbc.flow.stokes builds them from the lattice).  The shift invariance is
 checked, not assumed: a matrix that is not block circulant is refused with ValueError.
 """
@@ -45,26 +46,51 @@ class CirculantBanded:
     right-hand side (relative residual <= 1e-9) and refused otherwise.
     """
 
-    def __init__(self, S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col: int,
-                 pin_key: int | None = None, tol: float = 1e-11):
-        S = sp.csr_matrix(S)  # no copy of a CSR matrix
-        self.n, self.n_col = S.shape[0], n_col
+    def __init__(self, S: sp.spmatrix | None, column: np.ndarray, key: np.ndarray, n_col: int,
+                 pin_key: int | None = None, tol: float = 1e-11, comm=None):
+        """``comm`` (an mpi4py communicator of several ranks): the wavenumbers are split over
+        its ranks in contiguous ranges, each rank factorising and solving its own; S is then
+        needed on rank 0 only (None elsewhere: the first block row and the check are rank 0's,
+        the entries broadcast), and ``solve`` is collective, the solution on every rank."""
+        self.comm = comm if comm is not None and comm.size > 1 else None
         column = np.asarray(column)
+        self.n, self.n_col = len(column), n_col
         self.perm, self.keys = _columns(column, np.asarray(key), n_col)
         self.m = self.perm.shape[1]
-        local = np.empty(self.n, dtype=np.int64)
-        local[self.perm] = np.arange(self.m)[None, :]
-        s, a, b, v = _first_block_row(S, column, local, n_col)
-        _check_circulant(S, self.perm, column, local, s, a, b, v, tol)
+        s, a, b, v = self._stencil(S, column, tol)
         self.kl, self.ku = max(int((a - b).max()), 0), max(int((b - a).max()), 0)
         self.pin = None if pin_key is None else self._pin_index(pin_key)
+        rank, size = (0, 1) if self.comm is None else (self.comm.rank, self.comm.size)
+        #: each rank's wavenumbers (the blocks it factorises and solves) and rows (the
+        #: unknowns of every column it transforms in x), contiguous ranges in rank order
+        self.k_parts, self.row_parts = _split(self.n_k, size), _split(self.m, size)
+        self.k0, self.k1 = self.k_parts[rank].start, self.k_parts[rank].stop
 
-        def vals(k: np.ndarray) -> np.ndarray:  # C_s's entries in the Fourier blocks k
-            return v[None, :] * np.exp(2j * np.pi * k[:, None] * s[None, :] / n_col)
+        def vals(k: np.ndarray) -> np.ndarray:  # C_s's entries in the Fourier blocks k0 + k
+            return v[None, :] * np.exp(2j * np.pi * (k + self.k0)[:, None] * s[None, :] / n_col)
 
-        self.blocks = BlockTridiagonal(a, b, vals, self.n_k, self.m, max(self.kl, self.ku, 1),
-                                       self.pin)
+        self.blocks = BlockTridiagonal(a, b, vals, self.k1 - self.k0, self.m,
+                                       max(self.kl, self.ku, 1), self.pin if self.k0 == 0 else None)
         self._verify(S)
+
+    def _stencil(self, S, column, tol):
+        """The first block row (shift, local row, local column, value), checked for shift
+        invariance: rank 0's, broadcast (an error is raised on every rank alike)."""
+        out = None
+        if self.comm is None or self.comm.rank == 0:
+            try:
+                S = sp.csr_matrix(S)  # no copy of a CSR matrix
+                local = np.empty(self.n, dtype=np.int64)
+                local[self.perm] = np.arange(self.m)[None, :]
+                out = _first_block_row(S, column, local, self.n_col)
+                _check_circulant(S, self.perm, column, local, *out, tol)
+            except ValueError as err:
+                out = err
+        if self.comm is not None:
+            out = self.comm.bcast(out, root=0)
+        if isinstance(out, ValueError):
+            raise ValueError(str(out))
+        return out
 
     @property
     def n_k(self) -> int:
@@ -76,15 +102,25 @@ class CirculantBanded:
             raise ValueError(f"no unknown has the pinned key {pin_key}")
         return pin
 
-    def _verify(self, S: sp.spmatrix) -> None:
-        rhs = S @ np.random.default_rng(0).standard_normal(self.n)  # compatible by construction
-        res = np.abs(S @ self.solve(rhs) - rhs).max() / np.abs(rhs).max()
+    def _verify(self, S: sp.spmatrix | None) -> None:
+        root = self.comm is None or self.comm.rank == 0
+        rhs = S @ np.random.default_rng(0).standard_normal(self.n) if root else \
+            np.empty(self.n)  # compatible by construction
+        if self.comm is not None:
+            self.comm.Bcast(rhs, root=0)
+        x = self.solve(rhs)
+        res = np.abs(S @ x - rhs).max() / np.abs(rhs).max() if root else None
+        if self.comm is not None:
+            res = self.comm.bcast(res, root=0)
         if not res <= 1e-9:
             raise np.linalg.LinAlgError(f"the Fourier-block factorisation is inaccurate "
                                         f"(relative residual {res:.1e}); use flow.solver mumps")
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """x of S x = rhs (rhs of shape (n,) or (n, n_rhs), real)."""
+        """x of S x = rhs (rhs of shape (n,) or (n, n_rhs), real; with ``comm``: collective,
+        the same rhs on every rank, the solution on every rank)."""
+        if self.comm is not None:
+            return self._split_solve(rhs)
         X = np.fft.rfft(rhs[self.perm], axis=0)  # (n_k, m[, n_rhs])
         if self.pin is not None:
             X[0, self.pin] = 0.0
@@ -93,6 +129,39 @@ class CirculantBanded:
         out = np.empty(rhs.shape)
         out[self.perm] = np.fft.irfft(X.reshape(shape), n=self.n_col, axis=0)
         return out
+
+    def _split_solve(self, rhs: np.ndarray) -> np.ndarray:
+        """``solve`` over the ranks: ``solve_rows`` on each rank's rows, the rows gathered."""
+        rows = self.row_parts
+        mine = self.perm[:, rows[self.comm.rank]]
+        x = self.solve_rows(rhs[mine].reshape(*mine.shape, -1))
+        out = np.empty((self.n, x.shape[-1]))
+        for r, part in zip(rows, self.comm.allgather(x)):
+            out[self.perm[:, r]] = part
+        return out.reshape(rhs.shape)
+
+    def solve_rows(self, R: np.ndarray) -> np.ndarray:
+        """This rank's rows of the solution, (n_col, rows, n_rhs), from its rows of the
+        right-hand side R (the unknowns ``perm[:, row_parts[rank]]``, same shape; collective).
+        A slab decomposition: each rank transforms its rows in x, the spectra are transposed to
+        the ranks of their wavenumbers (alltoall), each solves its blocks, the solutions are
+        transposed back and each rank transforms its rows back.  The arithmetic of every row and
+        block is the one-rank solve's."""
+        X = np.fft.rfft(R, axis=0)  # (n_k, rows, n_rhs)
+        if self.comm is not None:
+            X = np.concatenate(self.comm.alltoall([X[k] for k in self.k_parts]), axis=1)
+        if self.pin is not None and self.k0 == 0:
+            X[0, self.pin] = 0.0
+        Y = self.blocks.solve(X)  # (k1 - k0, m, n_rhs)
+        if self.comm is not None:
+            Y = np.concatenate(self.comm.alltoall([Y[:, r] for r in self.row_parts]), axis=0)
+        return np.fft.irfft(Y, n=self.n_col, axis=0)
+
+
+def _split(n: int, size: int) -> list[slice]:
+    """range(n) in ``size`` contiguous slices of sizes differing by at most one."""
+    ends = np.cumsum([0] + [len(c) for c in np.array_split(np.arange(n), size)])
+    return [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
 
 
 class BlockTridiagonal:
@@ -162,7 +231,7 @@ class BlockTridiagonal:
             Y[L] -= G[L] @ Y[L - 1]
         for L in range(self.nb - 2, -1, -1):
             Y[L] -= H[L] @ Y[L + 1]
-        return Y.transpose(1, 0, 2, 3).reshape(n_k, -1, r)[:, :m]
+        return Y.transpose(1, 0, 2, 3).reshape(n_k, self.nb * self.bs, r)[:, :m]
 
 
 def _columns(column: np.ndarray, key: np.ndarray, n_col: int) -> tuple[np.ndarray, np.ndarray]:
@@ -249,13 +318,15 @@ class FastSaddle:
     makes it compatible; the unpinned solution then satisfies every pinned equation, and its
     pressure shifted to p_0 = 0 is the pinned solution."""
 
-    def __init__(self, S: sp.csr_matrix, n_ur: int, nx: int, ny: int):
+    def __init__(self, S: sp.csr_matrix | None, n_ur: int, nx: int, ny: int, comm=None):
         """``S``: the unpinned operator [[A_r, B^T], [B, 0]], B with every coarse pressure node
-        (fem_rbc.flow.constraints.pressure_reduction(pin=False)); n_ur: the size of A_r."""
+        (fem_rbc.flow.constraints.pressure_reduction(pin=False)); n_ur: the size of A_r.
+        ``comm``: the wavenumbers split over its ranks (CirculantBanded; S on rank 0 only)."""
         self.n_ur = n_ur
         cu, ku = velocity_layout(nx, ny)
         cp, kp = pressure_layout(nx // 2, ny // 2)
-        self.solver = CirculantBanded(S, np.r_[cu, cp], np.r_[ku, kp], nx // 2, pin_key=0)
+        self.solver = CirculantBanded(S, np.r_[cu, cp], np.r_[ku, kp], nx // 2, pin_key=0,
+                                      comm=comm)
 
     def solve(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float) -> np.ndarray:
         """x = (u_r, p_r) of the pinned system (p_r without coarse node 0)."""

@@ -181,14 +181,22 @@ class StokesSolver:
     """
 
     def __init__(self, spaces: FlowSpaces, params: StokesParams, comm: MPI.Comm = MPI.COMM_WORLD,
-                 keep: Collection[str] = ()):
+                 keep: Collection[str] = (), distribute: bool = False):
         """``keep``: what the solver holds after set-up besides its factors, for the models that
         use it (rank 0): any of the FE matrices "A" (vector Laplacian), "M" (velocity mass),
         "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs); "S_r", the reduced
         saddle-point operator (scipy); "cg_inputs", the blocks (A_r, B_r, Mp, Ap) that
         ``iterative``'s CG was built from, for variants of it in tests and benchmarks.  By
         default none is held (``mat`` is empty, ``S_r`` None): at the §3.1 case they would be
-        115 MB, the fast solver's factors 68 MB."""
+        115 MB, the fast solver's factors 68 MB.
+
+        ``distribute`` (``fast`` on several ranks): the Fourier blocks are split over the ranks
+        (fem_rbc.flow.fast.CirculantBanded), each factorising and solving its own wavenumbers;
+        ``solve``, ``solve_load`` and ``back_substitute`` are then collective and every rank
+        forms the right-hand side and the full solution itself (one allgather per solve
+        instead of rank 0's solve and a broadcast).  The models that do their own rank-0
+        algebra around ``back_substitute`` (the Lie splitting, the viscosity contrast) keep
+        the default."""
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
         if params.solver == "fieldsplit" and params.alpha != 0:
@@ -201,6 +209,8 @@ class StokesSolver:
             raise ValueError(f"keep: unknown {sorted(unknown)}; choose from {KEEPABLE}")
         self.spaces, self.params, self.comm = spaces, params, comm
         self.keep = frozenset(keep)
+        #: the fast solve split over the ranks (collective; every rank holds the solution)
+        self.distributed = distribute and comm.size > 1 and params.solver == "fast"
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
         self.red: Reduction = build_reduction(spaces, params.u_bottom, params.u_top)
@@ -220,6 +230,11 @@ class StokesSolver:
         t0 = time.perf_counter()
         if comm.rank == 0:
             self._factorise(blocks)
+        elif self.distributed:  # this rank's wavenumbers; the operator is rank 0's
+            self.n_ur, self.n_pr = self.red.K_u.shape[1], self.red.K_p.shape[1]
+            self.fast = FastSaddle(None, self.n_ur, spaces.grid.nx, spaces.grid.ny, comm)
+        if self.distributed:
+            self._share_rhs_data()
         heap.release()  # the set-up's temporaries, before what comes next is allocated
         self.timings["factor_s"] = time.perf_counter() - t0
 
@@ -297,11 +312,28 @@ class StokesSolver:
             # the unpinned operator (fem_rbc.flow.fast.FastSaddle)
             S_full = saddle_matrix(A_r, B_full)
             del A_r, B_full
-            self.fast = FastSaddle(S_full, self.n_ur, self.spaces.grid.nx, self.spaces.grid.ny)
+            self.fast = FastSaddle(S_full, self.n_ur, self.spaces.grid.nx, self.spaces.grid.ny,
+                                   self.comm if self.distributed else None)
         else:  # a PETSc copy of the operator only for the PETSc solvers
             self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()
             self.ksp = self._make_ksp()
+
+    def _share_rhs_data(self) -> None:
+        """Rank 0's vectors of the right-hand side and of ``unreduce`` on every rank (the
+        distributed solve: each rank forms them itself)."""
+        names = ("body_load", "const_u", "const_p", "p_weight", "KtM")
+        data = self.comm.bcast({k: getattr(self, k, None) for k in names} if self.comm.rank == 0
+                               else None, root=0)
+        for k, val in data.items():
+            setattr(self, k, val)
+        if self.comm.rank:
+            self.Kt = self.red.K_u.T.tocsr()
+
+    @property
+    def _solves_here(self) -> bool:
+        """This rank forms right-hand sides and solutions (rank 0, or all when distributed)."""
+        return self.comm.rank == 0 or self.distributed
 
     def _make_ksp(self) -> PETSc.KSP:
         ksp = PETSc.KSP().create(PETSc.COMM_SELF)
@@ -340,7 +372,8 @@ class StokesSolver:
 
     def back_substitute(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float
                         ) -> np.ndarray:
-        """x of S x = (rhs_u, rhs_p) on rank 0, with the factorised operator."""
+        """x of S x = (rhs_u, rhs_p) on rank 0 (``distributed``: on every rank, collective),
+        with the factorised operator."""
         if self.fast is not None:
             return self.fast.solve(rhs_u, rhs_p)
         if self.cg is not None:
@@ -369,8 +402,8 @@ class StokesSolver:
                 "CG_mean": self.cg.total_iterations / n if n else 0.0}
 
     def share(self, *arrays: np.ndarray) -> None:
-        """Broadcast rank 0's results to every rank."""
-        if self.comm.size > 1:
+        """Broadcast rank 0's results to every rank (a distributed solve has them already)."""
+        if self.comm.size > 1 and not self.distributed:
             for a in arrays:
                 self.comm.Bcast(a, root=0)
 
@@ -395,7 +428,7 @@ class StokesSolver:
         """One solve of scheme 2.40; returns (u_full, p_full) with mean(p) = 0 (L^2_0h)."""
         u = np.empty(self.spaces.n_u)
         p = np.empty(self.spaces.n_p)
-        if self.comm.rank == 0:
+        if self._solves_here:
             u[:], p[:] = self.unreduce(self.back_substitute(*self.rhs(f_load, u_prev)))
         self.share(u, p)
         return u, p
@@ -405,13 +438,41 @@ class StokesSolver:
         """The linear part of scheme 2.40: the velocity of a load (and of u_prev's mass term)
         alone, with no body force and the walls at rest."""
         u = np.empty(self.spaces.n_u)
-        if self.comm.rank == 0:
+        if self._solves_here:
             rhs_u = np.zeros(self.n_ur) if f_load is None else self.Kt @ f_load
             if self.c_mass and u_prev is not None:
                 rhs_u += self.c_mass * (self.KtM @ u_prev)
             u[:] = self.red.K_u @ self.back_substitute(rhs_u, 0.0)[: self.n_ur]
         self.share(u)
         return u
+
+    @property
+    def responds_on_lattice(self) -> bool:
+        """``lattice_response`` applies: the fast solver, on one rank or distributed."""
+        return self.params.solver == "fast" and (self.comm.size == 1 or self.distributed)
+
+    def lattice_response(self, b_node: np.ndarray) -> np.ndarray:
+        """The velocity (n_nodes, 2) at the lattice nodes of a per-lattice-node load b_node
+        (n_nodes, 2) alone: ``solve_load``'s (walls at rest, no mass term), without the full
+        vectors: a reduced velocity unknown is one interior lattice node's component (the
+        reduction is a 0/1 selection), so the load and the velocity of this rank's rows of
+        the Fourier solve (fem_rbc.flow.fast.CirculantBanded.solve_rows) are read and written
+        on the lattice directly; the pressure rows carry no load (their completion g_0 = 0).
+        Distributed: the nodes of the other ranks' rows are zero, a sum over the ranks gives
+        the field (collective)."""
+        cb = self.fast.solver
+        if not hasattr(self, "_rows"):  # where this rank's rows sit on the lattice
+            sub = cb.perm[:, cb.row_parts[0 if cb.comm is None else cb.comm.rank]]
+            pos = np.flatnonzero(sub < self.n_ur)
+            node_comp = sub.ravel()[pos] + 2 * self.spaces.grid.nx  # 2 node + c, node = r//2 + nx
+            self._rows = (sub.shape, pos, node_comp)
+        shape, pos, node_comp = self._rows
+        R = np.zeros(shape)
+        R.ravel()[pos] = b_node.ravel()[node_comp]
+        x = cb.solve_rows(R[..., None])
+        out = np.zeros((len(b_node), 2))
+        out.ravel()[node_comp] = x.ravel()[pos]
+        return out
 
     def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
         """(n_nodes, 2) velocity at the lattice nodes (node = j*nx + i) from a full vector."""
@@ -468,6 +529,20 @@ class StokesModel:
     def marker_velocity(self, u: np.ndarray) -> np.ndarray:
         """The velocity that moves the markers after a step ending with u (u itself)."""
         return u
+
+    def marker_response(self, W: sp.spmatrix, F: np.ndarray) -> np.ndarray:
+        """W^T R W F (M, 2): the velocity at the markers of their forces F (M, 2) through
+        ``response`` (spreading 2.21 and interpolation 2.24 with the weights W), on every rank.
+        With the fast solver the load and the velocity stay on the lattice
+        (StokesSolver.lattice_response); distributed, each rank interpolates its rows' nodes
+        and the markers' velocities are summed over the ranks."""
+        s = self.solver
+        if not s.responds_on_lattice:
+            return W.T @ s.lattice_velocity(s.solve_load(s.lattice_load(W @ F)))
+        U = np.ascontiguousarray(W.T @ s.lattice_response(W @ F))
+        if s.distributed:
+            s.comm.Allreduce(MPI.IN_PLACE, U)
+        return U
 
     def initial_state(self, forcing: Forcing | None) -> FlowState:
         """u^0: the flow of the initial forcing (stationary), or ``u0``/rest."""

@@ -41,6 +41,7 @@ code unit system is described in :mod:`fem_rbc.units`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Union
 
@@ -90,6 +91,13 @@ class SpringParams:
         """Field ``name`` as a float array shaped to broadcast against ``(n_cells, N)``."""
         v = np.asarray(getattr(self, name), dtype=np.float64)
         return v.reshape(-1, 1) if v.ndim == 1 else v
+
+    def take(self, cells: Sequence[int]) -> SpringParams:
+        """The parameters of the given cells (per-cell fields indexed, shared ones kept)."""
+        idx = np.asarray(cells, dtype=np.int64)
+        fields = {f: getattr(self, f) for f in ("k_l", "k_b", "k_s", "l0", "s_e")}
+        return SpringParams(**{f: np.asarray(v)[idx] if np.ndim(v) == 1 else v
+                               for f, v in fields.items()})
 
     def with_(self, **changes: Scalar) -> SpringParams:
         """A copy with some fields replaced (e.g. ``p.with_(k_b=10 * p.k_b)``)."""

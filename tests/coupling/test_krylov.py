@@ -131,3 +131,33 @@ def test_krylov_step_limit_is_the_dense_schemes(comm_tmp):
                 assert res.status == "finished", (scheme, res.message)
                 continue
             assert res.status == "unstable" and "reduce time.dt_ms" in res.message
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size == 1, reason="compares the ranks with one rank")
+def test_krylov_over_the_ranks_equals_one_rank():
+    """The distributed step (the Fourier blocks of the solve, the cells' force blocks,
+    self-mobilities and preconditioner split over the ranks) against the same case on one
+    rank (COMM_SELF on every rank): three cells, so that the ranks own unequal shares,
+    10 steps of 5 us.  The same arithmetic, gathered: within 1e-9 um (the issue's figure;
+    GMRES at rtol 1e-11), and every rank holds the same markers."""
+    from fem_rbc.flow.spaces import make_spaces
+    from fem_rbc.mesh import ChannelGrid
+
+    X0 = np.stack([shapes.place(shapes.reference_shape(0.7), c, a)
+                   for c, a in (((5.0, 5.2), 30.0), ((15.0, 4.6), -20.0), ((25.0, 5.0), 0.0))])
+    p = shapes.reference_params(0.7, k_b=K.k_b, k_l=K.k_l, k_s=K.k_s)
+    Uw = units.couette_wall_speed(SHEAR, H)
+    prm = StokesParams(mu=1.2, u_bottom=-Uw, u_top=Uw)
+    out = {}
+    for comm in (MPI.COMM_SELF, MPI.COMM_WORLD):
+        sp_ = make_spaces(ChannelGrid(30.0, H, 32), "taylor_hood", comm)
+        solver = StokesSolver(sp_, prm, comm, distribute=True)
+        assert solver.distributed == (comm.size > 1)
+        cp = _coupling(solver, "krylov", 5.0, rtol=1e-11)
+        res = helpers.run(cp, BodySet((SpringMembrane(X0.copy(), p),)), 10, Guards(wall_gap=0.3))
+        out[comm.size] = res.bodies.markers
+    one, many = out[1], out[MPI.COMM_WORLD.size]
+    assert np.abs(one - X0.reshape(-1, 2)).max() > 0.02  # the cells did move
+    assert np.abs(many - one).max() < 1e-9, np.abs(many - one).max()
+    gathered = MPI.COMM_WORLD.allgather(many)
+    assert all(np.array_equal(g, gathered[0]) for g in gathered)

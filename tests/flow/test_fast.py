@@ -170,3 +170,67 @@ def test_fast_back_substitution_of_any_right_hand_side(element):
         diff = np.abs(x_f - x_m).max() / np.abs(x_m).max()
     diff = COMM.bcast(diff, root=0)
     assert diff <= 1e-10
+
+
+@pytest.mark.skipif(COMM.size == 1, reason="the wavenumber split needs several ranks")
+@pytest.mark.parametrize("n_col", [3, 6, 7])
+def test_circulant_split_over_ranks_equals_one_rank(n_col):
+    """The wavenumbers split over the ranks (S on rank 0 only) give every rank the one-rank
+    solution: the same block solves, gathered in order (1e-14: they differ only if a block
+    is solved twice, lost or misplaced, which is O(1))."""
+    m, band = 11, 3
+    S = _circulant(n_col, m, band, seed=n_col)
+    u = np.arange(n_col * m)
+    column, key = u // m, 10 * (u % m)
+    whole = CirculantBanded(S, column, key, n_col)
+    split = CirculantBanded(S if COMM.rank == 0 else None, column, key, n_col, comm=COMM)
+    counts = COMM.allgather(split.k1 - split.k0)
+    assert sum(counts) == n_col // 2 + 1 and max(counts) - min(counts) <= 1
+    rhs = np.random.default_rng(1).standard_normal((n_col * m, 2))
+    x = split.solve(rhs)
+    assert np.abs(x - whole.solve(rhs)).max() <= 1e-14 * np.abs(x).max()
+
+
+@pytest.mark.skipif(COMM.size == 1, reason="the wavenumber split needs several ranks")
+@pytest.mark.parametrize("case", CASES)
+def test_distributed_solve_equals_rank_zero_solve(case):
+    """StokesSolver(distribute=True): every rank solves its wavenumbers and forms the whole
+    solution; it equals rank 0's solve to 1e-12 (round-off of the same arithmetic), for
+    solve (walls, body force, load, mass term) and solve_load."""
+    sp_ = cached_spaces(10.0, 5.0, 16, "taylor_hood")
+    one = StokesSolver(sp_, StokesParams(**CASES[case]))
+    split = StokesSolver(sp_, StokesParams(**CASES[case]), distribute=True)
+    assert split.distributed and split.fast is not None
+    rng = np.random.default_rng(7)
+    load = 1e-3 * rng.standard_normal(sp_.n_u)
+    u_prev = rng.standard_normal(sp_.n_u)
+    for a, b in zip(one.solve(load, u_prev), split.solve(load, u_prev)):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max()
+    a, b = one.solve_load(load, u_prev), split.solve_load(load, u_prev)
+    assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max()
+
+
+@pytest.mark.parametrize("case", ["stokes", "unsteady"])
+@pytest.mark.parametrize("element", ["taylor_hood", "p1_iso_p2"])
+def test_marker_response_on_the_lattice(element, case):
+    """StokesModel.marker_response keeps the load and the velocity on the lattice (the fast
+    solver's rows read and written directly; under MPI split over the ranks, each
+    interpolating its rows); it equals the general route, spread to a full load vector,
+    solve_load, interpolate, to 1e-12.  Markers near both walls (their kernels reach the wall
+    rows, which carry no unknown) and across the periodic seam."""
+    from fem_rbc.flow.stokes import StokesModel
+    from fem_rbc.ib import lattice as ibl
+    from fem_rbc.timing import Timer
+
+    sp_ = cached_spaces(10.0, 5.0, 16, element)
+    solver = StokesSolver(sp_, StokesParams(**CASES[case]), distribute=True)
+    flow = StokesModel(solver, Timer())
+    g = sp_.grid
+    rng = np.random.default_rng(5)
+    X = np.c_[rng.uniform(0.0, 10.0, 40), rng.uniform(0.05, 4.95, 40)]
+    X[:4, 0] = [0.01, 9.99, 0.2, 9.8]
+    W = ibl.weights(ibl.Lattice(g.h, g.nx, g.ny), X, "peskin4")
+    F = rng.standard_normal(X.shape)
+    ref = W.T @ solver.lattice_velocity(solver.solve_load(solver.lattice_load(W @ F)))
+    U = flow.marker_response(W, F)
+    assert np.abs(U - ref).max() <= 1e-12 * np.abs(ref).max()
