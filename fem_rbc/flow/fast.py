@@ -17,9 +17,10 @@ conjugate), so a solve is one real FFT, n_col/2 + 1 banded solves (block LU, bat
 wavenumbers) and one inverse FFT.  This is the structure the dissertation's FISHPAK solver
 used (§2.6.2).
 
-Pure numpy/scipy (an mpi4py communicator, if given, splits the wavenumbers over its ranks: each
-factorises and solves its own, one allgather per solve): the callers give the matrix and, for every unknown, its column and a key that
-orders it in y (fem_rbc.flow.stokes builds them from the lattice).  The shift invariance is
+Pure numpy/scipy; an mpi4py communicator, if given, splits the work over its ranks (a slab
+decomposition: each rank transforms its rows in x and factorises and solves its wavenumbers, two
+alltoalls per solve).  The callers give the matrix and, for every unknown, its column and a key
+that orders it in y (fem_rbc.flow.stokes builds them from the lattice).  The shift invariance is
 checked, not assumed: a matrix that is not block circulant is refused with ValueError.
 """
 

@@ -10,9 +10,13 @@ by default (``solver="fast"``) through its Fourier blocks in x (fem_rbc.flow.fas
 is invariant under 2h shifts of the periodic channel), else by MUMPS.  A step then costs two
 sparse mat-vecs and one back-substitution; no FE assembly.
 
-Parallel runs (mpirun) assemble the forms distributed over the ranks, then gather the matrices
-on rank 0, which factorises and solves; the solution is broadcast.  For the 2D channels of this
-project (<= 1e6 unknowns) a single-rank direct solve is the fastest choice; the iterative
+Parallel runs (mpirun) assemble the forms distributed over the ranks and gather them on rank 0,
+which applies the constraint reduction.  With ``distribute`` (the plain Stokes models) the
+factors are then shared: ``fast`` splits its Fourier blocks over the ranks (fem_rbc.flow.fast),
+``mumps`` factorises rank 0's operator scattered by rows in parallel; every rank forms the
+right-hand sides and holds the solution.  Otherwise rank 0 factorises and solves and the
+solution is broadcast (the Lie splitting and the viscosity-contrast models, whose own algebra
+around the solve is rank 0's).  The iterative
 alternatives are ``iterative`` (the dissertation's §2.6.2: CG on the pressure with Cahouet-Chabard
 preconditioning, eqs. 2.55-2.73, fem_rbc.flow.iterative; stationary and non-stationary) and
 ``fieldsplit`` (Schur-complement preconditioned FGMRES, stationary only).
@@ -210,7 +214,7 @@ class StokesSolver:
         self.spaces, self.params, self.comm = spaces, params, comm
         self.keep = frozenset(keep)
         #: the fast solve split over the ranks (collective; every rank holds the solution)
-        self.distributed = distribute and comm.size > 1 and params.solver == "fast"
+        self.distributed = distribute and comm.size > 1 and params.solver in ("fast", "mumps")
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
         self.red: Reduction = build_reduction(spaces, params.u_bottom, params.u_top)
@@ -230,9 +234,12 @@ class StokesSolver:
         t0 = time.perf_counter()
         if comm.rank == 0:
             self._factorise(blocks)
-        elif self.distributed:  # this rank's wavenumbers; the operator is rank 0's
+        elif self.distributed:  # this rank's share of the factors; the operator is rank 0's
             self.n_ur, self.n_pr = self.red.K_u.shape[1], self.red.K_p.shape[1]
-            self.fast = FastSaddle(None, self.n_ur, spaces.grid.nx, spaces.grid.ny, comm)
+            if params.solver == "fast":
+                self.fast = FastSaddle(None, self.n_ur, spaces.grid.nx, spaces.grid.ny, comm)
+            else:
+                self._distributed_mumps(None)
         if self.distributed:
             self._share_rhs_data()
         heap.release()  # the set-up's temporaries, before what comes next is allocated
@@ -314,6 +321,8 @@ class StokesSolver:
             del A_r, B_full
             self.fast = FastSaddle(S_full, self.n_ur, self.spaces.grid.nx, self.spaces.grid.ny,
                                    self.comm if self.distributed else None)
+        elif self.distributed:  # MUMPS over the ranks
+            self._distributed_mumps(S)
         else:  # a PETSc copy of the operator only for the PETSc solvers
             self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()
@@ -335,8 +344,32 @@ class StokesSolver:
         """This rank forms right-hand sides and solutions (rank 0, or all when distributed)."""
         return self.comm.rank == 0 or self.distributed
 
-    def _make_ksp(self) -> PETSc.KSP:
-        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+    def _distributed_mumps(self, S: sp.csr_matrix | None) -> None:
+        """MUMPS on every rank (collective): rank 0's reduced operator S (None elsewhere) is
+        scattered in contiguous blocks of rows, PETSc's layout, and factorised in parallel;
+        ``back_substitute`` sets each rank's rows of the right-hand side and gathers the
+        solution on every rank."""
+        comm = self.comm
+        n = self.n_ur + self.n_pr
+        rows = np.array_split(np.arange(n), comm.size)
+        parts = None
+        if comm.rank == 0:
+            S.sort_indices()
+            parts = []
+            for r in rows:
+                a, b = S.indptr[r[0]], S.indptr[r[-1] + 1]
+                parts.append((S.indptr[r[0]:r[-1] + 2] - a, S.indices[a:b], S.data[a:b]))
+        indptr, indices, data = comm.scatter(parts, root=0)
+        m = len(indptr) - 1
+        self.S = PETSc.Mat().createAIJ(
+            size=((m, n), (m, n)), csr=(indptr.astype(PETSc.IntType),
+                                        indices.astype(PETSc.IntType), data), comm=comm)
+        self.x, self.b = self.S.createVecs()
+        self._own = slice(int(rows[comm.rank][0]), int(rows[comm.rank][-1]) + 1)
+        self.ksp = self._make_ksp(comm)
+
+    def _make_ksp(self, comm=PETSc.COMM_SELF) -> PETSc.KSP:
+        ksp = PETSc.KSP().create(comm)
         ksp.setOperators(self.S)
         pc = ksp.getPC()
         if self.params.solver == "mumps":
@@ -379,12 +412,19 @@ class StokesSolver:
         if self.cg is not None:
             return self.cg.solve(rhs_u, rhs_p)
         b = self.b.getArray()
-        b[: self.n_ur] = rhs_u
-        b[self.n_ur:] = rhs_p
+        if self.distributed:  # this rank's rows of (rhs_u, rhs_p)
+            full = np.empty(self.n_ur + self.n_pr)
+            full[: self.n_ur], full[self.n_ur:] = rhs_u, rhs_p
+            b[:] = full[self._own]
+        else:
+            b[: self.n_ur] = rhs_u
+            b[self.n_ur:] = rhs_p
         self.ksp.solve(self.b, self.x)
         if self.ksp.getConvergedReason() < 0:
             reason = self.ksp.getConvergedReason()
             raise RuntimeError(f"Stokes solve failed (KSP reason {reason})")
+        if self.distributed:
+            return np.concatenate(self.comm.allgather(self.x.getArray()))
         return self.x.getArray()
 
     @property

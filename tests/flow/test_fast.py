@@ -191,16 +191,19 @@ def test_circulant_split_over_ranks_equals_one_rank(n_col):
     assert np.abs(x - whole.solve(rhs)).max() <= 1e-14 * np.abs(x).max()
 
 
-@pytest.mark.skipif(COMM.size == 1, reason="the wavenumber split needs several ranks")
+@pytest.mark.skipif(COMM.size == 1, reason="the distributed solve needs several ranks")
+@pytest.mark.parametrize("solver", ["fast", "mumps"])
 @pytest.mark.parametrize("case", CASES)
-def test_distributed_solve_equals_rank_zero_solve(case):
-    """StokesSolver(distribute=True): every rank solves its wavenumbers and forms the whole
-    solution; it equals rank 0's solve to 1e-12 (round-off of the same arithmetic), for
-    solve (walls, body force, load, mass term) and solve_load."""
+def test_distributed_solve_equals_rank_zero_solve(case, solver):
+    """StokesSolver(distribute=True): every rank solves its wavenumbers (fast) or its rows of
+    MUMPS's parallel factorisation, and forms the whole solution; it equals rank 0's solve to
+    1e-12 (fast: round-off of the same arithmetic; MUMPS: another elimination order of a
+    direct solve, cond(S) eps ~ 1e-13 as against the fast solver), for solve (walls, body
+    force, load, mass term) and solve_load."""
     sp_ = cached_spaces(10.0, 5.0, 16, "taylor_hood")
-    one = StokesSolver(sp_, StokesParams(**CASES[case]))
-    split = StokesSolver(sp_, StokesParams(**CASES[case]), distribute=True)
-    assert split.distributed and split.fast is not None
+    one = StokesSolver(sp_, StokesParams(solver=solver, **CASES[case]))
+    split = StokesSolver(sp_, StokesParams(solver=solver, **CASES[case]), distribute=True)
+    assert split.distributed and (split.fast is not None) == (solver == "fast")
     rng = np.random.default_rng(7)
     load = 1e-3 * rng.standard_normal(sp_.n_u)
     u_prev = rng.standard_normal(sp_.n_u)
