@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from fem_rbc.config import ConfigError
 from fem_rbc.coupling.explicit import ExplicitEuler, FlowOnly, Midpoint
-from fem_rbc.coupling.greens import window_for
+from fem_rbc.coupling.greens import rows_for, window_for
 from fem_rbc.coupling.implicit import GreensImplicit
 from fem_rbc.coupling.krylov import KrylovImplicit
 from fem_rbc.coupling.transfer import half_width
@@ -26,12 +26,19 @@ def _window(cfg, bodies, grid, guards, per_cell: bool) -> int | None:
                       per_cell)
 
 
+def _rows(cfg, bodies, grid, guards) -> tuple[int, int] | None:
+    """The Green's table rows of the scene (fem_rbc.coupling.greens.rows_for)."""
+    return rows_for(bodies, grid.h, grid.ny, half_width(cfg.ib.kernel))
+
+
 #: ib.scheme -> the coupling's keyword options from the case and its scene
 OPTIONS = {
-    "implicit": lambda cfg, *scene: {"window": _window(cfg, *scene, per_cell=False)},
+    "implicit": lambda cfg, *scene: {"window": _window(cfg, *scene, per_cell=False),
+                                     "rows": _rows(cfg, *scene)},
     "krylov": lambda cfg, *scene: {"rtol": cfg.ib.krylov_rtol, "refresh": cfg.ib.krylov_refresh,
                                    "cache": cfg.ib.krylov_cache,
-                                   "window": _window(cfg, *scene, per_cell=True)},
+                                   "window": _window(cfg, *scene, per_cell=True),
+                                   "rows": _rows(cfg, *scene)},
 }
 
 

@@ -26,15 +26,25 @@ class GreensTable:
     (i_src + di, j_tgt) for a unit load on component c_src at node (i_src, j_src), i_src = par
     (mod 2).  di is the last axis: the nodes in a kernel's support are neighbours in x, so
     their entries are neighbours in memory (the gather of ``mobility`` is bound by memory
-    access).
+    access).  j_src and j_tgt count from the first stored row.
 
     ``window``: store only the periodic offsets |di| <= window (di taken between -nx/2 and
     nx/2), the values themselves still the full periodic response.  Exact for any set of
     markers whose supports span at most ``window`` lattice steps in x (one cell: bounded by
     half its perimeter, see ``window_for``); a wider set is refused.  None (or a window of
-    half the channel or more): every offset."""
+    half the channel or more): every offset.
 
-    def __init__(self, flow: FlowModel, window: int | None = None):
+    ``rows`` (j0, j1): store only the lattice rows j0 <= j <= j1, for the loads and for the
+    velocities (the rows the markers' kernels reach; fem_rbc.coupling.greens.rows_for): the
+    table holds (j1 - j0 + 1)^2 of the (ny + 1)^2 row pairs and costs that many fewer solves.
+    ``cover`` widens the rows when the markers move beyond them (all solved again: the values
+    are the same, so the mobility does not change).  None: every row."""
+
+    #: rows added on each side when ``cover`` widens the table
+    MARGIN = 4
+
+    def __init__(self, flow: FlowModel, window: int | None = None,
+                 rows: tuple[int, int] | None = None):
         """Columns from ``flow.solve`` minus the cell-free flow (stationary Stokes), or from
         ``flow.response`` (the state-independent velocity change of one step caused by a load:
         non-stationary Stokes, and the diffusion step 2.31 of the Lie splitting)."""
@@ -42,34 +52,56 @@ class GreensTable:
             raise ValueError("the Green's table needs a constant-viscosity flow")
         g = flow.spaces.grid
         nx, ny = g.nx, g.ny
+        self.flow = flow
         self.symmetric = flow.traits.linear  # a Stokes operator: M = M^T
         self.nx, self.ny = nx, ny
         self.window = window if window is not None and 2 * window + 1 < nx else None
         #: the stored offsets di (mod nx), in the order of T's last axis
         self.offsets = np.arange(nx) if self.window is None else \
             np.arange(-self.window, self.window + 1) % nx
-        self.T = np.zeros((2, 2, 2, ny + 1, ny + 1, len(self.offsets)))
+        self.rebuilds = 0
+        #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F (stationary Stokes)
+        self.u_bg = flow.solve(None)[0] if flow.traits.stationary else None
+        self._tabulate((0, ny) if rows is None else rows)
+
+    def _tabulate(self, rows: tuple[int, int]) -> None:
+        """T for the lattice rows rows[0] .. rows[1] (clipped to the channel): one solve per
+        load node of two adjacent columns in those rows, both components (collective)."""
+        flow, nx, ny = self.flow, self.nx, self.ny
+        self.rows = (max(int(rows[0]), 0), min(int(rows[1]), ny))
+        j0, j1 = self.rows
+        self.T = None  # the old table's memory, before the new one is allocated
+        self.T = np.zeros((2, 2, 2, j1 - j0 + 1, j1 - j0 + 1, len(self.offsets)))
         if flow.traits.stationary:
-            #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F
-            self.u_bg = flow.solve(None)[0]
             u_bg = flow.lattice_velocity(self.u_bg)
 
             def response(load):
                 return flow.lattice_velocity(flow.solve(load)[0]) - u_bg
         else:
-            self.u_bg = None
-
             def response(load):
                 return flow.lattice_velocity(flow.response(load))
         load = np.zeros((nx * (ny + 1), 2))
         for par in (0, 1):
             for cs in (0, 1):
-                for js in range(1, ny):
+                for js in range(max(j0, 1), min(j1, ny - 1) + 1):
                     load[:] = 0.0
                     load[js * nx + par, cs] = 1.0
-                    resp = response(flow.lattice_load(load)).reshape(ny + 1, nx, 2)
+                    resp = response(flow.lattice_load(load)).reshape(ny + 1, nx, 2)[j0:j1 + 1]
                     resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
-                    self.T[par, cs, :, js, :, :] = resp[:, self.offsets].transpose(2, 0, 1)
+                    self.T[par, cs, :, js - j0, :, :] = resp[:, self.offsets].transpose(2, 0, 1)
+
+    def cover(self, j_lo: int, j_hi: int) -> bool:
+        """Make the table hold the rows j_lo .. j_hi (those of the markers' kernels): if it
+        does not, tabulate it again over its rows and these, widened by an eighth of the
+        channel (at least MARGIN rows) on each side (collective: every rank asks for the same
+        rows).  True if it was tabulated again."""
+        j0, j1 = self.rows
+        if j0 <= j_lo and j_hi <= j1:
+            return False
+        grow = max(self.MARGIN, self.ny // 8)  # a body on the move: room for a while
+        self._tabulate((min(j0, j_lo - grow), max(j1, j_hi + grow)))
+        self.rebuilds += 1
+        return True
 
     def mobility(self, W: sp.csr_matrix) -> np.ndarray:
         """M = W^T A^-1 W for the weight matrix W (n_nodes x M) of eq. 2.21/2.24; returns the
@@ -92,7 +124,12 @@ class GreensTable:
         """A^-1 between the lattice nodes (i, j) (n,), one (n, n) array G^T per component pair
         of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b, laid
         out (b, a) in C order (so that the sparse products of ``contract`` need no copy)."""
-        S, n_d = self.ny + 1, self.T.shape[-1]
+        S, n_d = self.T.shape[3], self.T.shape[-1]
+        j = np.asarray(j) - self.rows[0]
+        if j.size and (j.min() < 0 or j.max() >= S):
+            lo, hi = int(j.min()) + self.rows[0], int(j.max()) + self.rows[0]
+            raise ValueError(f"lattice rows {lo}..{hi} are outside the Green's table's rows "
+                             f"{self.rows[0]}..{self.rows[1]}")
         # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, di = i_a - i_b
         itype = np.int32 if self.T.size < 2**31 else np.int64
         ib, jb = i[:, None].astype(itype), j[:, None].astype(itype)
@@ -239,3 +276,16 @@ def window_for(bodies, h: float, nx: int, max_strain: float, kernel_half_width: 
                     for b in membranes)
     window = int(np.ceil(0.5 * (1 + max_strain) * perimeter / h + 2 * kernel_half_width)) + 2
     return window if 2 * window + 1 < nx else None
+
+
+def rows_for(bodies, h: float, ny: int, kernel_half_width: float) -> tuple[int, int] | None:
+    """The lattice rows (j0, j1) that the bodies' kernels reach now, plus GreensTable.MARGIN
+    rows on each side (a body that moves or turns beyond them widens the table by ``cover``).
+    None (every row) if that leaves out less than a fifth of the rows."""
+    if not bodies:
+        return None
+    y = bodies.markers[:, 1]
+    pad = int(np.ceil(kernel_half_width)) + 1 + GreensTable.MARGIN
+    j0 = max(int(np.floor(y.min() / h)) - pad, 0)
+    j1 = min(int(np.ceil(y.max() / h)) + pad, ny)
+    return None if j1 - j0 + 1 > 0.8 * (ny + 1) else (j0, j1)

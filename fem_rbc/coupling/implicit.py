@@ -33,7 +33,7 @@ from fem_rbc.bodies import BodySet
 from fem_rbc.coupling.base import BodyForcing, Requirements
 from fem_rbc.coupling.dlm import solve_constrained
 from fem_rbc.coupling.greens import GreensTable
-from fem_rbc.coupling.transfer import Transfer
+from fem_rbc.coupling.transfer import Transfer, half_width
 from fem_rbc.flow.model import FlowModel, FlowState
 from fem_rbc.timing import Timer
 
@@ -57,11 +57,21 @@ class GreensImplicit:
     requires = Requirements(constant_viscosity=True)
 
     def __init__(self, flow: FlowModel, transfer: Transfer, timer: Timer,
-                 window: int | None = None):
-        """``window``: the Green's table's (fem_rbc.coupling.greens.window_for)."""
+                 window: int | None = None, rows: tuple[int, int] | None = None):
+        """``window``, ``rows``: the Green's table's (fem_rbc.coupling.greens.window_for,
+        rows_for)."""
         self.flow, self.transfer, self.timer = flow, transfer, timer
         with timer("greens_table_setup"):
-            self.greens = GreensTable(flow, window)
+            self.greens = GreensTable(flow, window, rows)
+        self._pad = int(np.ceil(half_width(transfer.kernel))) + 1
+
+    def cover(self, X: np.ndarray) -> None:
+        """Widen the Green's table's rows if the markers' kernels reach beyond them."""
+        h = self.transfer.lattice.h
+        y = X[:, 1] - self.transfer.lattice.y0
+        with self.timer("greens_table_setup"):
+            self.greens.cover(int(np.floor(y.min() / h)) - self._pad,
+                              int(np.ceil(y.max() / h)) + self._pad)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
         self.flow.track(bodies)
@@ -96,6 +106,7 @@ class GreensImplicit:
         solves (I - dt M K) U = J u^n, the explicit velocity corrected by the mobility of the
         force's change."""
         X, tm, dt = bodies.markers, self.timer, self.flow.dt
+        self.cover(X)
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
         with tm("mobility"):
             M = self.greens.mobility(self.transfer.weights(X))

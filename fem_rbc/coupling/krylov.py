@@ -52,10 +52,11 @@ class KrylovImplicit(GreensImplicit):
     name = "krylov"
 
     def __init__(self, flow, transfer, timer, rtol: float = 1e-8, refresh: int = 1,
-                 window: int | None = None, cache: bool = True):
-        """``window``: the Green's table's, which only the per-cell blocks use (one cell's
-        span: the table is then small whatever the channel's length)."""
-        super().__init__(flow, transfer, timer, window)
+                 window: int | None = None, cache: bool = True,
+                 rows: tuple[int, int] | None = None):
+        """``window``, ``rows``: the Green's table's, which only the per-cell blocks use (one
+        cell's span: the table is then small whatever the channel's length)."""
+        super().__init__(flow, transfer, timer, window, rows)
         self.rtol, self.refresh_every = rtol, refresh
         self.iterations = self.total_iterations = self.solves = 0
         self._M_cells: list[np.ndarray] | None = None
@@ -144,6 +145,7 @@ class KrylovImplicit(GreensImplicit):
         if bodies.particle_rows() is not None:
             raise ValueError("ib.scheme krylov cannot carry rigid particles")
         X, dt = bodies.markers, self.flow.dt
+        self.cover(X)
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
         sizes = bodies.block_sizes()
         with self.timer("membrane"):

@@ -26,6 +26,8 @@ checked, not assumed: a matrix that is not block circulant is refused with Value
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -47,18 +49,21 @@ class CirculantBanded:
     right-hand side (relative residual <= 1e-9) and refused otherwise.
     """
 
-    def __init__(self, S: sp.spmatrix | None, column: np.ndarray, key: np.ndarray, n_col: int,
-                 pin_key: int | None = None, tol: float = 1e-11, comm=None):
-        """``comm`` (an mpi4py communicator of several ranks): the wavenumbers are split over
-        its ranks in contiguous ranges, each rank factorising and solving its own; S is then
-        needed on rank 0 only (None elsewhere: the first block row and the check are rank 0's,
-        the entries broadcast), and ``solve`` is collective, the solution on every rank."""
+    def __init__(self, S: sp.spmatrix | Stencil | None, column: np.ndarray, key: np.ndarray,
+                 n_col: int, pin_key: int | None = None, tol: float = 1e-11, comm=None):
+        """``S``: the matrix, or its checked first block row (``circulant_stencil``: the caller
+        may then free the matrix before the factors are made).  ``comm`` (an mpi4py
+        communicator of several ranks): the wavenumbers are split over its ranks in contiguous
+        ranges, each rank factorising and solving its own; S is then needed on rank 0 only
+        (None elsewhere: the first block row and the check are rank 0's, the entries
+        broadcast), and ``solve`` is collective, the solution on every rank."""
         self.comm = comm if comm is not None and comm.size > 1 else None
         column = np.asarray(column)
         self.n, self.n_col = len(column), n_col
         self.perm, self.keys = _columns(column, np.asarray(key), n_col)
         self.m = self.perm.shape[1]
-        s, a, b, v = self._stencil(S, column, tol)
+        self.stencil = self._stencil(S, column, np.asarray(key), tol)
+        s, a, b, v = self.stencil.s, self.stencil.a, self.stencil.b, self.stencil.v
         self.kl, self.ku = max(int((a - b).max()), 0), max(int((b - a).max()), 0)
         self.pin = None if pin_key is None else self._pin_index(pin_key)
         rank, size = (0, 1) if self.comm is None else (self.comm.rank, self.comm.size)
@@ -72,19 +77,16 @@ class CirculantBanded:
 
         self.blocks = BlockTridiagonal(a, b, vals, self.k1 - self.k0, self.m,
                                        max(self.kl, self.ku, 1), self.pin if self.k0 == 0 else None)
-        self._verify(S)
+        self._verify()
 
-    def _stencil(self, S, column, tol):
-        """The first block row (shift, local row, local column, value), checked for shift
-        invariance: rank 0's, broadcast (an error is raised on every rank alike)."""
+    def _stencil(self, S, column, key, tol) -> Stencil:
+        """The first block row, checked for shift invariance: rank 0's, broadcast (an error is
+        raised on every rank alike)."""
         out = None
         if self.comm is None or self.comm.rank == 0:
             try:
-                S = sp.csr_matrix(S)  # no copy of a CSR matrix
-                local = np.empty(self.n, dtype=np.int64)
-                local[self.perm] = np.arange(self.m)[None, :]
-                out = _first_block_row(S, column, local, self.n_col)
-                _check_circulant(S, self.perm, column, local, *out, tol)
+                out = S if isinstance(S, Stencil) else \
+                    circulant_stencil(S, column, key, self.n_col, tol, self.perm)
             except ValueError as err:
                 out = err
         if self.comm is not None:
@@ -103,16 +105,24 @@ class CirculantBanded:
             raise ValueError(f"no unknown has the pinned key {pin_key}")
         return pin
 
-    def _verify(self, S: sp.spmatrix | None) -> None:
-        root = self.comm is None or self.comm.rank == 0
-        rhs = S @ np.random.default_rng(0).standard_normal(self.n) if root else \
-            np.empty(self.n)  # compatible by construction
-        if self.comm is not None:
-            self.comm.Bcast(rhs, root=0)
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        """S x (x of shape (n,)) from the first block row: (S x)_I = sum_s C_s x_{I+s}."""
+        st, X = self.stencil, x[self.perm]
+        Y = np.zeros_like(X)
+        for shift in np.unique(st.s):
+            e = st.s == shift
+            C = sp.csr_matrix((st.v[e], (st.a[e], st.b[e])), shape=(self.m, self.m))
+            Y += (C @ np.roll(X, -int(shift), axis=0).T).T
+        y = np.empty(self.n)
+        y[self.perm] = Y
+        return y
+
+    def _verify(self) -> None:
+        """The factorisation on a random right-hand side S z (compatible by construction),
+        every rank alike (the product from the first block row)."""
+        rhs = self.apply(np.random.default_rng(0).standard_normal(self.n))
         x = self.solve(rhs)
-        res = np.abs(S @ x - rhs).max() / np.abs(rhs).max() if root else None
-        if self.comm is not None:
-            res = self.comm.bcast(res, root=0)
+        res = np.abs(self.apply(x) - rhs).max() / np.abs(rhs).max()
         if not res <= 1e-9:
             raise np.linalg.LinAlgError(f"the Fourier-block factorisation is inaccurate "
                                         f"(relative residual {res:.1e}); use flow.solver mumps")
@@ -235,6 +245,32 @@ class BlockTridiagonal:
         return Y.transpose(1, 0, 2, 3).reshape(n_k, self.nb * self.bs, r)[:, :m]
 
 
+@dataclass(frozen=True)
+class Stencil:
+    """The first block row of a block-circulant matrix: entry e is C_{s[e]}[a[e], b[e]] =
+    v[e] (shift s mod n_col; a, b local to a column, in key order)."""
+
+    s: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    v: np.ndarray
+
+
+def circulant_stencil(S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col: int,
+                      tol: float = 1e-11, perm: np.ndarray | None = None) -> Stencil:
+    """The first block row of S, refused (ValueError) unless S equals the block-circulant
+    matrix it defines to ``tol`` relative (``perm``: the column layout, if known)."""
+    column = np.asarray(column)
+    if perm is None:
+        perm, _ = _columns(column, np.asarray(key), n_col)
+    S = sp.csr_matrix(S)  # no copy of a CSR matrix
+    local = np.empty(len(column), dtype=np.int64)
+    local[perm] = np.arange(perm.shape[1])[None, :]
+    entries = _first_block_row(S, column, local, n_col)
+    _check_circulant(S, perm, column, local, *entries, tol)
+    return Stencil(*entries)
+
+
 def _columns(column: np.ndarray, key: np.ndarray, n_col: int) -> tuple[np.ndarray, np.ndarray]:
     """perm (n_col, m): perm[I, a] = the unknown of column I with the a-th smallest key."""
     n = len(column)
@@ -319,15 +355,27 @@ class FastSaddle:
     makes it compatible; the unpinned solution then satisfies every pinned equation, and its
     pressure shifted to p_0 = 0 is the pinned solution."""
 
-    def __init__(self, S: sp.csr_matrix | None, n_ur: int, nx: int, ny: int, comm=None):
+    def __init__(self, S: sp.csr_matrix | Stencil | None, n_ur: int, nx: int, ny: int,
+                 comm=None):
         """``S``: the unpinned operator [[A_r, B^T], [B, 0]], B with every coarse pressure node
-        (fem_rbc.flow.constraints.pressure_reduction(pin=False)); n_ur: the size of A_r.
+        (fem_rbc.flow.constraints.pressure_reduction(pin=False)), or its ``stencil``; n_ur: the
+        size of A_r.
         ``comm``: the wavenumbers split over its ranks (CirculantBanded; S on rank 0 only)."""
         self.n_ur = n_ur
+        self.solver = CirculantBanded(S, *self.layout(nx, ny), nx // 2, pin_key=0, comm=comm)
+
+    @staticmethod
+    def layout(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+        """(column, key) of the unpinned saddle point's unknowns: velocities, then pressures."""
         cu, ku = velocity_layout(nx, ny)
         cp, kp = pressure_layout(nx // 2, ny // 2)
-        self.solver = CirculantBanded(S, np.r_[cu, cp], np.r_[ku, kp], nx // 2, pin_key=0,
-                                      comm=comm)
+        return np.r_[cu, cp], np.r_[ku, kp]
+
+    @classmethod
+    def stencil(cls, S: sp.csr_matrix, nx: int, ny: int) -> Stencil:
+        """The checked first block row of the unpinned operator (``circulant_stencil``), so
+        that the caller can free S before the factors are made (the set-up's peak memory)."""
+        return circulant_stencil(S, *cls.layout(nx, ny), nx // 2)
 
     def solve(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float) -> np.ndarray:
         """x = (u_r, p_r) of the pinned system (p_r without coarse node 0)."""

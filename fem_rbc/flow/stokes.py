@@ -39,6 +39,7 @@ from petsc4py import PETSc
 from fem_rbc import heap
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
 from fem_rbc.flow.fast import FastSaddle
+from fem_rbc.flow.fields import assemble_load
 from fem_rbc.flow.iterative import stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
 from fem_rbc.flow.spaces import FlowSpaces, trial_test
@@ -222,14 +223,20 @@ class StokesSolver:
         self.ksp = self.fast = self.cg = self.S_r = self.KtM = None
         self.c_mass = params.alpha * params.rho / params.dt
         # one form at a time, each reduced and dropped before the next (the set-up's peak
-        # memory); rank 0 does the linear algebra, every rank the (collective) assembly
-        blocks = {"A_r": self._velocity_block(self._assemble("A"), self._assemble("M"))}
+        # memory); rank 0 does the linear algebra, every rank the (collective) assembly.  The
+        # body force's load and the pressure weight are linear forms, assembled as vectors:
+        # the mass matrices only where an operator or a model needs them
+        self._load_vectors()
+        M = self._assemble("M") if self.c_mass or "M" in self.keep else None
+        blocks = {"A_r": self._velocity_block(self._assemble("A"), M)}
+        del M
+        heap.release()
         blocks["B_r"], blocks["B_full"] = self._pressure_block(self._assemble("B"))
-        Mp = self._assemble("Mp")
-        self._pressure_weight(Mp)
+        heap.release()
         if params.solver == "iterative":  # Mp and the Neumann pressure Laplacian of (2.59)/(2.69)
-            blocks["Mp"], blocks["Ap"] = Mp, self._assemble("Ap")
-        del Mp
+            blocks["Mp"], blocks["Ap"] = self._assemble("Mp"), self._assemble("Ap")
+        elif "Mp" in self.keep:
+            self._assemble("Mp")
         self.timings["assemble_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         if comm.rank == 0:
@@ -260,10 +267,21 @@ class StokesSolver:
             self.mat[name] = mat
         return mat
 
+    def _load_vectors(self) -> None:
+        """The body force's load (f_p, v) (full velocity dofs) and the pressure weight
+        (1, q) / |Omega| of the mean (L^2_0h), assembled as linear forms (every rank)."""
+        u, v, p, q = trial_test(self.spaces)
+        dx = ufl.dx(domain=self.spaces.mesh)
+        f_p = [float(c) for c in self.params.body_force]
+        self.body_load = np.zeros(self.spaces.n_u) if not any(f_p) else \
+            assemble_load(ufl.inner(ufl.as_vector(f_p), v) * dx, self.spaces.V, self.comm)
+        self.p_weight = assemble_load(q * dx, self.spaces.Q, self.comm)
+        self.p_weight /= self.p_weight.sum()
+
     def _velocity_block(self, A: sp.csr_matrix | None, M: sp.csr_matrix | None
                         ) -> sp.csr_matrix | None:
-        """K^T (mu A + c M) K, the wall values' load, the body force's load and K^T M (with a
-        mass term only); None off rank 0."""
+        """K^T (mu A + c M) K, the wall values' load and K^T M (with a mass term only: M is
+        None without one); None off rank 0."""
         if self.comm.rank != 0:
             return None
         prm, red = self.params, self.red
@@ -273,9 +291,6 @@ class StokesSolver:
         self.Kt = Kt
         if self.c_mass:
             self.KtM = (Kt @ M).tocsr()
-        fb = np.zeros(self.spaces.n_u)
-        fb[0::2], fb[1::2] = prm.body_force
-        self.body_load = M @ fb
         self.const_u = Kt @ (S_uu @ red.g)
         return (Kt @ S_uu @ red.K_u).tocsr()
 
@@ -291,11 +306,6 @@ class StokesSolver:
         if self.params.solver == "fast":
             B_full = (pressure_reduction(self.spaces, pin=False).T @ B @ red.K_u).tocsr()
         return B_r, B_full
-
-    def _pressure_weight(self, Mp: sp.csr_matrix | None) -> None:
-        if self.comm.rank == 0:
-            self.p_weight = Mp @ np.ones(self.spaces.n_p)
-            self.p_weight /= self.p_weight.sum()
 
     def _factorise(self, blocks: dict) -> None:
         """Factorise the reduced operator of ``blocks`` (A_r, B_r, B_full), which it empties:
@@ -316,10 +326,15 @@ class StokesSolver:
         del B_r
         if self.params.solver == "fast":
             del S
-            # the unpinned operator (fem_rbc.flow.fast.FastSaddle)
+            # the unpinned operator (fem_rbc.flow.fast.FastSaddle): its first block row, the
+            # matrix freed before the factors are made
+            g = self.spaces.grid
             S_full = saddle_matrix(A_r, B_full)
             del A_r, B_full
-            self.fast = FastSaddle(S_full, self.n_ur, self.spaces.grid.nx, self.spaces.grid.ny,
+            stencil = FastSaddle.stencil(S_full, g.nx, g.ny)
+            del S_full
+            heap.release()
+            self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny,
                                    self.comm if self.distributed else None)
         elif self.distributed:  # MUMPS over the ranks
             self._distributed_mumps(S)
@@ -331,7 +346,7 @@ class StokesSolver:
     def _share_rhs_data(self) -> None:
         """Rank 0's vectors of the right-hand side and of ``unreduce`` on every rank (the
         distributed solve: each rank forms them itself)."""
-        names = ("body_load", "const_u", "const_p", "p_weight", "KtM")
+        names = ("const_u", "const_p", "KtM")
         data = self.comm.bcast({k: getattr(self, k, None) for k in names} if self.comm.rank == 0
                                else None, root=0)
         for k, val in data.items():

@@ -14,10 +14,11 @@ from fem_rbc.timing import Timer
 DEFAULT = Guards()
 
 
-def coupling(stokes: StokesSolver, dt: float, scheme: str = "euler", kernel: str = "peskin4"):
+def coupling(stokes: StokesSolver, dt: float, scheme: str = "euler", kernel: str = "peskin4",
+             **options):
     timer = Timer()
     flow = StokesModel(stokes, timer, dt=dt)
-    return COUPLINGS[scheme](flow, Transfer(flow, kernel, timer), timer)
+    return COUPLINGS[scheme](flow, Transfer(flow, kernel, timer), timer, **options)
 
 
 def bodies(cell) -> BodySet:

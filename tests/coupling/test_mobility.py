@@ -123,3 +123,48 @@ def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
         M0, M = table.mobility(W), cache.mobility(W)
         assert np.array_equal(M, M0)
         assert cache.gathers == 2
+
+
+def test_green_table_of_some_rows_is_the_full_one_where_it_applies():
+    """A table of the lattice rows the cell's kernels reach (rows_for): the same mobility, bit
+    for bit, as the full table (the same solves, fewer of them), in far fewer bytes; markers
+    beyond its rows are refused by the gather, and ``cover`` tabulates the table again over
+    wider rows, after which the moved cell's mobility is again the full table's.  A run of the
+    implicit scheme moves the markers exactly as with the full table."""
+    from fem_rbc.bodies import BodySet
+    from fem_rbc.bodies.membrane import SpringMembrane
+    from fem_rbc.coupling.greens import GreensTable, rows_for
+    from fem_rbc.guards import Guards
+    from fem_rbc.membrane import shapes
+
+    sp_ = cached_spaces(20.0, 20.0, 16, "taylor_hood")  # nx = ny = 32, h = 0.625
+    solver = StokesSolver(sp_, StokesParams(mu=1.2, u_bottom=-0.01, u_top=0.01))
+    cp = helpers.coupling(solver, dt=1.0, scheme="implicit")
+    full, tr, g = cp.greens, cp.transfer, sp_.grid
+    cell = shapes.place(shapes.reference_shape(0.7), (10.0, 6.0), 30.0)
+    bodies = BodySet((SpringMembrane(cell[None], shapes.reference_params(0.7)),))
+    rows = rows_for(bodies, g.h, g.ny, 2.0)
+    y = cell[:, 1] / g.h
+    assert rows[0] <= y.min() - 3 and y.max() + 3 <= rows[1] < g.ny  # kernels + margin
+    part = GreensTable(cp.flow, rows=rows)
+    assert part.T.nbytes < 0.5 * full.T.nbytes
+    W = tr.weights(cell)
+    assert np.array_equal(part.mobility(W), full.mobility(W))
+    up = cell + [0.0, 8.0]  # beyond the rows
+    with pytest.raises(ValueError, match="outside the Green's table's rows"):
+        part.mobility(tr.weights(up))
+    assert part.cover(int(up[:, 1].min() / g.h) - 3, int(up[:, 1].max() / g.h) + 3)
+    assert part.rebuilds == 1 and not part.cover(rows[0], rows[1])
+    assert np.array_equal(part.mobility(tr.weights(up)), full.mobility(tr.weights(up)))
+    # a run with the rows' table: the same markers
+    banded = helpers.coupling(solver, dt=1.0, scheme="implicit", rows=rows)
+    tight = helpers.coupling(solver, dt=1.0, scheme="implicit",  # too few: widened at once
+                             rows=(rows[0] + 5, rows[1] - 5))
+    out = [helpers.run(c, bodies, 5, Guards(wall_gap=0.3)).bodies.markers
+           for c in (cp, banded, tight)]
+    assert np.abs(out[0] - cell).max() > 1e-3  # the cell moved
+    assert np.array_equal(out[0], out[1]) and np.array_equal(out[0], out[2])
+    assert (banded.greens.rebuilds, tight.greens.rebuilds) == (0, 1)
+    assert rows_for(BodySet((SpringMembrane(np.stack([cell, cell + [0.0, 8.0]]),
+                                            shapes.reference_params(0.7)),)),
+                    g.h, g.ny, 2.0) is None  # most rows: the full table
