@@ -22,22 +22,6 @@ def lagrange_space(mesh, degree: int, shape: tuple[int, ...] | None = None):
                                      ("Lagrange", degree))
 
 
-def model_to_mesh(model, comm, rank: int = 0, gdim: int = 2):
-    """gmsh model (living on `rank`) -> (mesh, cell_tags, facet_tags).
-
-    `dolfinx.io.gmshio.read_from_msh` is broken in Debian's 0.5 build (NameError), so meshes
-    are always merged into a gmsh model first and converted with this call.
-    """
-    from dolfinx.io import gmshio
-
-    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
-    if hasattr(out, "mesh"):  # dolfinx >= 0.10 returns a MeshData tuple
-        return out.mesh, out.cell_tags, out.facet_tags
-    return out[0], out[1], out[2]
-
-
-
-
 def cell_vertices(mesh):
     """(n_owned_cells, nodes_per_cell) geometry-node indices (0.5: an AdjacencyList, 0.9: an
     array)."""

@@ -41,7 +41,7 @@ class GreensTable:
     are the same, so the mobility does not change).  None: every row."""
 
     #: rows added on each side when ``cover`` widens the table
-    MARGIN = 4
+    MARGIN = 2
 
     def __init__(self, flow: FlowModel, window: int | None = None,
                  rows: tuple[int, int] | None = None):
@@ -55,10 +55,7 @@ class GreensTable:
         self.flow = flow
         self.symmetric = flow.traits.linear  # a Stokes operator: M = M^T
         self.nx, self.ny = nx, ny
-        self.window = window if window is not None and 2 * window + 1 < nx else None
-        #: the stored offsets di (mod nx), in the order of T's last axis
-        self.offsets = np.arange(nx) if self.window is None else \
-            np.arange(-self.window, self.window + 1) % nx
+        self._set_window(window)
         self.rebuilds = 0
         #: the cell-free flow (full vector), the u_bg of U = J u_bg + M F (stationary Stokes)
         self.u_bg = flow.solve(None)[0] if flow.traits.stationary else None
@@ -67,41 +64,58 @@ class GreensTable:
     def _tabulate(self, rows: tuple[int, int]) -> None:
         """T for the lattice rows rows[0] .. rows[1] (clipped to the channel): one solve per
         load node of two adjacent columns in those rows, both components (collective)."""
-        flow, nx, ny = self.flow, self.nx, self.ny
+        nx, ny = self.nx, self.ny
         self.rows = (max(int(rows[0]), 0), min(int(rows[1]), ny))
         j0, j1 = self.rows
         self.T = None  # the old table's memory, before the new one is allocated
         self.T = np.zeros((2, 2, 2, j1 - j0 + 1, j1 - j0 + 1, len(self.offsets)))
-        if flow.traits.stationary:
-            u_bg = flow.lattice_velocity(self.u_bg)
-
-            def response(load):
-                return flow.lattice_velocity(flow.solve(load)[0]) - u_bg
-        else:
-            def response(load):
-                return flow.lattice_velocity(flow.response(load))
+        response = self._response()
         load = np.zeros((nx * (ny + 1), 2))
         for par in (0, 1):
             for cs in (0, 1):
                 for js in range(max(j0, 1), min(j1, ny - 1) + 1):
                     load[:] = 0.0
                     load[js * nx + par, cs] = 1.0
-                    resp = response(flow.lattice_load(load)).reshape(ny + 1, nx, 2)[j0:j1 + 1]
+                    resp = response(load).reshape(ny + 1, nx, 2)[j0:j1 + 1]
                     resp = np.roll(resp, -par, axis=1)  # index by di = i_tgt - i_src
                     self.T[par, cs, :, js - j0, :, :] = resp[:, self.offsets].transpose(2, 0, 1)
 
-    def cover(self, j_lo: int, j_hi: int) -> bool:
-        """Make the table hold the rows j_lo .. j_hi (those of the markers' kernels): if it
-        does not, tabulate it again over its rows and these, widened by an eighth of the
-        channel (at least MARGIN rows) on each side (collective: every rank asks for the same
-        rows).  True if it was tabulated again."""
+    def _response(self):
+        """The lattice velocity of a per-node load: the flow's ``lattice_response`` where it
+        has one (Stokes: no full vectors), else the full solve minus the cell-free flow
+        (stationary) or ``response`` (a step's change)."""
+        flow = self.flow
+        if hasattr(flow, "lattice_response"):
+            return flow.lattice_response
+        if flow.traits.stationary:
+            u_bg = flow.lattice_velocity(self.u_bg)
+            return lambda b: flow.lattice_velocity(flow.solve(flow.lattice_load(b))[0]) - u_bg
+        return lambda b: flow.lattice_velocity(flow.response(flow.lattice_load(b)))
+
+    def cover(self, j_lo: int, j_hi: int, span: int | None = None) -> bool:
+        """Make the table hold the rows j_lo .. j_hi (those of the markers' kernels) and, with
+        a window, the x offsets up to ``span`` (``span_steps``): if it does not, tabulate it
+        again over its rows and these, widened by an eighth of the channel (at least MARGIN
+        rows) on each side, and over a window of span plus a quarter (collective: every rank
+        asks for the same).  True if it was tabulated again."""
         j0, j1 = self.rows
-        if j0 <= j_lo and j_hi <= j1:
+        rows_ok = j0 <= j_lo and j_hi <= j1
+        window_ok = span is None or self.window is None or span <= self.window
+        if rows_ok and window_ok:
             return False
-        grow = max(self.MARGIN, self.ny // 8)  # a body on the move: room for a while
+        if not window_ok:
+            self._set_window(span + max(self.MARGIN, span // 4))
+        grow = 0 if rows_ok else max(self.MARGIN, self.ny // 8)  # room for a while
         self._tabulate((min(j0, j_lo - grow), max(j1, j_hi + grow)))
         self.rebuilds += 1
         return True
+
+    def _set_window(self, window: int | None) -> None:
+        nx = self.nx
+        self.window = window if window is not None and 2 * window + 1 < nx else None
+        #: the stored offsets di (mod nx), in the order of T's last axis
+        self.offsets = np.arange(nx) if self.window is None else \
+            np.arange(-self.window, self.window + 1) % nx
 
     def mobility(self, W: sp.csr_matrix) -> np.ndarray:
         """M = W^T A^-1 W for the weight matrix W (n_nodes x M) of eq. 2.21/2.24; returns the
@@ -113,17 +127,18 @@ class GreensTable:
         (J = S^T, A symmetric) and the (1, 0) block is the transpose of the (0, 1) block; the
         Lie splitting's response (projection after diffusion) is not symmetric."""
         rows, Wt = support(W)
-        return self.contract(Wt, self.gather(rows % self.nx, rows // self.nx))
+        i, j = rows % self.nx, rows // self.nx
+        return self.contract(Wt, lambda src: self.gather(i, j, src))
 
     @property
     def pairs(self) -> tuple[tuple[int, int], ...]:
         """The component pairs (c_a, c_b) that ``gather`` returns (symmetric: (1, 0) omitted)."""
         return ((0, 0), (1, 1), (0, 1)) if self.symmetric else ((0, 0), (1, 1), (0, 1), (1, 0))
 
-    def gather(self, i: np.ndarray, j: np.ndarray) -> list[np.ndarray]:
-        """A^-1 between the lattice nodes (i, j) (n,), one (n, n) array G^T per component pair
-        of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b, laid
-        out (b, a) in C order (so that the sparse products of ``contract`` need no copy)."""
+    def gather(self, i: np.ndarray, j: np.ndarray, src: slice = slice(None)) -> list[np.ndarray]:
+        """A^-1 between the lattice nodes (i, j) (n,), one (n_src, n) array G^T per component
+        pair of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b,
+        laid out (b, a) in C order, for the source nodes b of ``src`` (default all)."""
         S, n_d = self.T.shape[3], self.T.shape[-1]
         j = np.asarray(j) - self.rows[0]
         if j.size and (j.min() < 0 or j.max() >= S):
@@ -132,21 +147,32 @@ class GreensTable:
                              f"{self.rows[0]}..{self.rows[1]}")
         # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, di = i_a - i_b
         itype = np.int32 if self.T.size < 2**31 else np.int64
-        ib, jb = i[:, None].astype(itype), j[:, None].astype(itype)
+        ib, jb = i[src, None].astype(itype), j[src, None].astype(itype)
         base_t = self._offset_index(i[None, :].astype(itype) - ib)
         base_t += ((ib % 2) * (4 * S) + jb) * (S * n_d) + j[None, :].astype(itype) * n_d
         T = self.T.reshape(-1)
         # G^T of each component pair: offset by a view
         return [T[(2 * cb + ca) * n_d * S * S:].take(base_t) for ca, cb in self.pairs]
 
-    def contract(self, Wt: sp.csr_matrix, G_t: list[np.ndarray]) -> np.ndarray:
+    #: source nodes per gathered slab of ``contract`` (its memory: CHUNK x n per pair)
+    CHUNK = 128
+
+    def contract(self, Wt: sp.csr_matrix, rows_of) -> np.ndarray:
         """M = W^T G W (2M, 2M), interleaved, from Wt = W^T restricted to the gathered nodes
-        (M, n) and the gathered blocks G_t of ``gather``."""
-        m = Wt.shape[0]
+        (M, n) and ``rows_of(src)``, the blocks G^T of ``gather`` for the source nodes of the
+        slice src: (G W)^T is summed over slabs of CHUNK source nodes, so the n x n blocks are
+        never held at once (the §3.1 case's peak memory)."""
+        m, n = Wt.shape
+        Wr = Wt.T.tocsr()  # (n, M): a slab's rows
+        GW_t = [np.zeros((m, n)) for _ in self.pairs]  # (G W)^T per pair
+        for b0 in range(0, n, self.CHUNK):
+            src = slice(b0, min(b0 + self.CHUNK, n))
+            W_src = Wr[src].T.tocsr()  # Wt's columns of the slab
+            for acc, g_t in zip(GW_t, rows_of(src)):
+                acc += W_src @ g_t
         out = np.empty((m, 2, m, 2))
-        for (ca, cb), g_t in zip(self.pairs, G_t):
-            GW_t = Wt @ g_t  # (G W)^T, (M, n)
-            out[:, ca, :, cb] = Wt @ GW_t.T
+        for (ca, cb), acc in zip(self.pairs, GW_t):
+            out[:, ca, :, cb] = Wt @ acc.T
         if self.symmetric:
             out[:, 1, :, 0] = out[:, 0, :, 1].T
         return out.reshape(2 * m, 2 * m)
@@ -215,8 +241,12 @@ class MobilityCache:
             pos = self._positions(i, j, center)
         n_p = len(self.G_t[0])
         flat = pos.astype(np.int32 if n_p**2 < 2**31 else np.int64)
-        flat = flat[:, None] * n_p + flat[None, :]  # G_P's entries between the support's nodes
-        return self.table.contract(Wt, [g.reshape(-1).take(flat) for g in self.G_t])
+
+        def rows_of(src: slice) -> list[np.ndarray]:  # G_P's entries, sources src
+            idx = flat[src, None] * n_p + flat[None, :]
+            return [g.reshape(-1).take(idx) for g in self.G_t]
+
+        return self.table.contract(Wt, rows_of)
 
     def _center(self, i: np.ndarray) -> float:
         """The support's centre column (mid-range across the periodic seam), in [0, nx)."""
@@ -260,21 +290,32 @@ class MobilityCache:
         self.gathers += 1
 
 
-def window_for(bodies, h: float, nx: int, max_strain: float, kernel_half_width: float,
+def span_steps(bodies, h: float, kernel_half_width: float, per_cell: bool) -> int:
+    """The x offset (lattice steps) between the kernels' support nodes of the markers that the
+    mobility meets: the markers' span in x (unwrapped) plus both supports; ``per_cell``: the
+    largest of each cell's own (the preconditioner of ``krylov``), else all markers'."""
+    pad = 2 * (int(np.ceil(kernel_half_width)) + 1)
+    if per_cell:
+        spans = [float(np.ptp(x[:, 0])) for b in bodies.bodies if b.kind == "membrane"
+                 for x in b.X]
+    else:
+        spans = [float(np.ptp(bodies.markers[:, 0]))]
+    return int(np.ceil(max(spans) / h)) + pad
+
+
+def window_for(bodies, h: float, nx: int, kernel_half_width: float,
                per_cell: bool) -> int | None:
-    """The table window (lattice steps) that every pair of markers the mobility meets stays
-    within: one cell's markers span at most half its perimeter in x, and the strain guard
-    bounds the perimeter by (1 + max_strain) N l0; plus both kernels' supports.  ``per_cell``
-    (the preconditioner of ``krylov``): each cell alone; else all markers together, which only
-    a scene of one cell and nothing else bounds (None: every offset)."""
+    """The table window (lattice steps) for the markers now: their span with both kernels'
+    supports (``span_steps``) and GreensTable.MARGIN steps more (a cell that stretches or
+    turns beyond it widens the table by ``cover``).  ``per_cell`` (the preconditioner of
+    ``krylov``): each cell alone; else all markers together, which only a scene of one cell
+    and nothing else keeps narrow (None: every offset)."""
     membranes = [b for b in bodies.bodies if b.kind == "membrane"] if bodies else []
     if not membranes:
         return None
     if not per_cell and (len(bodies.bodies) != 1 or len(membranes[0].X) != 1):
         return None
-    perimeter = max(float(np.max(np.broadcast_to(b.params.l0, (len(b.X),)))) * b.X.shape[1]
-                    for b in membranes)
-    window = int(np.ceil(0.5 * (1 + max_strain) * perimeter / h + 2 * kernel_half_width)) + 2
+    window = span_steps(bodies, h, kernel_half_width, per_cell) + GreensTable.MARGIN
     return window if 2 * window + 1 < nx else None
 
 

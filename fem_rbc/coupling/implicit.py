@@ -32,7 +32,7 @@ import numpy as np
 from fem_rbc.bodies import BodySet
 from fem_rbc.coupling.base import BodyForcing, Requirements
 from fem_rbc.coupling.dlm import solve_constrained
-from fem_rbc.coupling.greens import GreensTable
+from fem_rbc.coupling.greens import GreensTable, span_steps
 from fem_rbc.coupling.transfer import Transfer, half_width
 from fem_rbc.flow.model import FlowModel, FlowState
 from fem_rbc.timing import Timer
@@ -65,13 +65,19 @@ class GreensImplicit:
             self.greens = GreensTable(flow, window, rows)
         self._pad = int(np.ceil(half_width(transfer.kernel))) + 1
 
-    def cover(self, X: np.ndarray) -> None:
-        """Widen the Green's table's rows if the markers' kernels reach beyond them."""
-        h = self.transfer.lattice.h
+    #: the table's window bounds each cell's markers alone (krylov) or all together
+    per_cell = False
+
+    def cover(self, bodies: BodySet) -> None:
+        """Widen the Green's table's rows or window if the markers' kernels reach beyond
+        them."""
+        h, X = self.transfer.lattice.h, bodies.markers
         y = X[:, 1] - self.transfer.lattice.y0
+        span = None if self.greens.window is None else \
+            span_steps(bodies, h, half_width(self.transfer.kernel), self.per_cell)
         with self.timer("greens_table_setup"):
             self.greens.cover(int(np.floor(y.min() / h)) - self._pad,
-                              int(np.ceil(y.max() / h)) + self._pad)
+                              int(np.ceil(y.max() / h)) + self._pad, span)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
         self.flow.track(bodies)
@@ -106,7 +112,7 @@ class GreensImplicit:
         solves (I - dt M K) U = J u^n, the explicit velocity corrected by the mobility of the
         force's change."""
         X, tm, dt = bodies.markers, self.timer, self.flow.dt
-        self.cover(X)
+        self.cover(bodies)
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
         with tm("mobility"):
             M = self.greens.mobility(self.transfer.weights(X))

@@ -50,6 +50,7 @@ class KrylovImplicit(GreensImplicit):
     steps (MobilityCache).  ``iterations``: GMRES iterations of the last step."""
 
     name = "krylov"
+    per_cell = True
 
     def __init__(self, flow, transfer, timer, rtol: float = 1e-8, refresh: int = 1,
                  window: int | None = None, cache: bool = True,
@@ -145,7 +146,7 @@ class KrylovImplicit(GreensImplicit):
         if bodies.particle_rows() is not None:
             raise ValueError("ib.scheme krylov cannot carry rigid particles")
         X, dt = bodies.markers, self.flow.dt
-        self.cover(X)
+        self.cover(bodies)
         U_bg = self.transfer.interpolate(X, u_bg).ravel()
         sizes = bodies.block_sizes()
         with self.timer("membrane"):

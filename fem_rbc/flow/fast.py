@@ -256,6 +256,30 @@ class Stencil:
     v: np.ndarray
 
 
+class SaddleRows:
+    """Rows of [[A, B^T], [B, 0]] on demand (``rows[r]``, COO), without the matrix: what
+    ``circulant_stencil`` reads (the set-up's peak memory: the saddle matrix and its index
+    arrays would come on top of A and B)."""
+
+    def __init__(self, A: sp.spmatrix, B: sp.spmatrix):
+        self.A, self.B, self.Bt = sp.csr_matrix(A), sp.csr_matrix(B), sp.csr_matrix(B.T)
+        self.n_u, n = A.shape[0], A.shape[0] + B.shape[0]
+        self.shape = (n, n)
+        self.nnz = self.A.nnz + 2 * self.B.nnz
+        self.abs_max = max(np.abs(self.A.data).max(initial=0.0),
+                           np.abs(self.B.data).max(initial=0.0))
+
+    def __getitem__(self, rows) -> sp.coo_matrix:
+        rows = np.asarray(rows)
+        vel = rows < self.n_u
+        pu, pp = np.nonzero(vel)[0], np.nonzero(~vel)[0]
+        top = sp.hstack([self.A[rows[pu]], self.Bt[rows[pu]]], format="coo")
+        bot = self.B[rows[pp] - self.n_u].tocoo()
+        return sp.coo_matrix((np.r_[top.data, bot.data],
+                              (np.r_[pu[top.row], pp[bot.row]], np.r_[top.col, bot.col])),
+                             shape=(len(rows), self.shape[1]))
+
+
 def circulant_stencil(S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col: int,
                       tol: float = 1e-11, perm: np.ndarray | None = None) -> Stencil:
     """The first block row of S, refused (ValueError) unless S equals the block-circulant
@@ -263,7 +287,8 @@ def circulant_stencil(S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col
     column = np.asarray(column)
     if perm is None:
         perm, _ = _columns(column, np.asarray(key), n_col)
-    S = sp.csr_matrix(S)  # no copy of a CSR matrix
+    if sp.issparse(S):
+        S = sp.csr_matrix(S)  # no copy of a CSR matrix
     local = np.empty(len(column), dtype=np.int64)
     local[perm] = np.arange(perm.shape[1])[None, :]
     entries = _first_block_row(S, column, local, n_col)
@@ -299,7 +324,8 @@ def _check_circulant(S: sp.csr_matrix, perm, column, local, s, a, b, v, tol,
     largest |S - S_c| over the entries of either, compared block row by block row (a few at a
     time, never a second matrix of S's size)."""
     n_col, m = perm.shape
-    scale = float(np.abs(S.data).max()) if S.nnz else 0.0
+    scale = 0.0 if not S.nnz else float(S.abs_max) if hasattr(S, "abs_max") else \
+        float(np.abs(S.data).max())
     dev = 0.0
     if scale > 0:
         # an entry (row a of block row I, column b of block column I + s) as one key
@@ -372,10 +398,11 @@ class FastSaddle:
         return np.r_[cu, cp], np.r_[ku, kp]
 
     @classmethod
-    def stencil(cls, S: sp.csr_matrix, nx: int, ny: int) -> Stencil:
-        """The checked first block row of the unpinned operator (``circulant_stencil``), so
-        that the caller can free S before the factors are made (the set-up's peak memory)."""
-        return circulant_stencil(S, *cls.layout(nx, ny), nx // 2)
+    def stencil(cls, A_r: sp.csr_matrix, B: sp.csr_matrix, nx: int, ny: int) -> Stencil:
+        """The checked first block row of the unpinned operator [[A_r, B^T], [B, 0]]
+        (``circulant_stencil`` on its rows, SaddleRows: the matrix is never formed), so that
+        the caller can free A_r and B before the factors are made."""
+        return circulant_stencil(SaddleRows(A_r, B), *cls.layout(nx, ny), nx // 2)
 
     def solve(self, rhs_u: np.ndarray | float, rhs_p: np.ndarray | float) -> np.ndarray:
         """x = (u_r, p_r) of the pinned system (p_r without coarse node 0)."""

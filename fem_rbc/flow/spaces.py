@@ -91,7 +91,7 @@ def make_spaces(grid: ChannelGrid, element: str, comm: MPI.Comm = MPI.COMM_WORLD
     if element not in ELEMENTS:
         raise ValueError(f"flow.element must be one of {ELEMENTS}, got {element!r}")
     refined = element == "p1_iso_p2"
-    mesh, _ = channel_mesh(grid, refined=refined, comm=comm)
+    mesh = channel_mesh(grid, refined=refined, comm=comm)
     V = compat.lagrange_space(mesh, 2 if element == "taylor_hood" else 1, shape=(2,))
     Q = compat.lagrange_space(mesh, 1)
     u_nodes = gather_owned(comm, _owned_coords(V))
@@ -102,6 +102,18 @@ def make_spaces(grid: ChannelGrid, element: str, comm: MPI.Comm = MPI.COMM_WORLD
     step = grid.h if refined else 2 * grid.h
     diagonal = _diagonal_direction(mesh, step)
     return FlowSpaces(element, grid, mesh, V, Q, u_nodes, p_nodes, lat, diagonal)
+
+
+def scalar_space(spaces: FlowSpaces):
+    """The scalar space of the velocity element on the same mesh if its dofs are numbered as
+    the vector space's blocks (same cell dofs, same ownership on every rank), else None."""
+    degree = 2 if spaces.element == "taylor_hood" else 1
+    Vs = compat.lagrange_space(spaces.mesh, degree)
+    V = spaces.V
+    a, b = V.dofmap.index_map, Vs.dofmap.index_map
+    same = np.array_equal(compat.cell_dofs(V), compat.cell_dofs(Vs)) and \
+        a.local_range == b.local_range and np.array_equal(a.ghosts, b.ghosts)
+    return Vs if spaces.mesh.comm.allreduce(bool(same), op=MPI.LAND) else None
 
 
 def trial_test(spaces: FlowSpaces):

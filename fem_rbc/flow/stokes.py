@@ -42,7 +42,7 @@ from fem_rbc.flow.fast import FastSaddle
 from fem_rbc.flow.fields import assemble_load
 from fem_rbc.flow.iterative import stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
-from fem_rbc.flow.spaces import FlowSpaces, trial_test
+from fem_rbc.flow.spaces import FlowSpaces, scalar_space, trial_test
 from fem_rbc.timing import Timer
 
 SOLVERS = ("fast", "mumps", "fieldsplit", "iterative")
@@ -262,7 +262,9 @@ class StokesSolver:
             "Mp": lambda: p * q * ufl.dx,
             "Ap": lambda: ufl.inner(ufl.grad(p), ufl.grad(q)) * ufl.dx,
         }
-        mat = assemble_scipy(forms[name](), self.comm)
+        Vs = scalar_space(self.spaces) if name in ("A", "M") else None
+        mat = self._by_component(name, Vs) if Vs is not None else \
+            assemble_scipy(forms[name](), self.comm)
         if name in self.keep and mat is not None:
             self.mat[name] = mat
         return mat
@@ -278,6 +280,18 @@ class StokesSolver:
         self.p_weight = assemble_load(q * dx, self.spaces.Q, self.comm)
         self.p_weight /= self.p_weight.sum()
 
+    def _by_component(self, name: str, Vs) -> sp.csr_matrix | None:
+        """The vector Laplacian or mass ("A", "M") as kron(S, I_2) of the scalar form S on the
+        velocity element's scalar space Vs, whose numbering is the vector space's blocks
+        (``scalar_space`` checks it): the assembly then holds a quarter of the entries (the
+        blocked vector assembly stores the zero couplings of the components), the set-up's
+        peak memory.  The values are the vector form's (it acts on each component alike).
+        Rank 0's; None elsewhere (collective)."""
+        us, vs = ufl.TrialFunction(Vs), ufl.TestFunction(Vs)
+        form = ufl.inner(ufl.grad(us), ufl.grad(vs)) * ufl.dx if name == "A" else us * vs * ufl.dx
+        S = assemble_scipy(form, self.comm)
+        return None if S is None else sp.kron(S, sp.identity(2), format="csr")
+
     def _velocity_block(self, A: sp.csr_matrix | None, M: sp.csr_matrix | None
                         ) -> sp.csr_matrix | None:
         """K^T (mu A + c M) K, the wall values' load and K^T M (with a mass term only: M is
@@ -285,8 +299,15 @@ class StokesSolver:
         if self.comm.rank != 0:
             return None
         prm, red = self.params, self.red
-        # c_mass = 0: mu A alone (adding 0 M changes no value, only stores zeros)
-        S_uu = prm.mu * A + self.c_mass * M if self.c_mass else prm.mu * A
+        # c_mass = 0: mu A alone (adding 0 M changes no value, only stores zeros); A scaled in
+        # place unless a model keeps it (one copy fewer at the set-up's peak)
+        if self.c_mass:
+            S_uu = prm.mu * A + self.c_mass * M
+        elif "A" in self.keep:
+            S_uu = prm.mu * A
+        else:
+            A.data *= prm.mu
+            S_uu = A
         Kt = red.K_u.T.tocsr()
         self.Kt = Kt
         if self.c_mass:
@@ -327,12 +348,10 @@ class StokesSolver:
         if self.params.solver == "fast":
             del S
             # the unpinned operator (fem_rbc.flow.fast.FastSaddle): its first block row, the
-            # matrix freed before the factors are made
+            # blocks freed before the factors are made
             g = self.spaces.grid
-            S_full = saddle_matrix(A_r, B_full)
+            stencil = FastSaddle.stencil(A_r, B_full, g.nx, g.ny)
             del A_r, B_full
-            stencil = FastSaddle.stencil(S_full, g.nx, g.ny)
-            del S_full
             heap.release()
             self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny,
                                    self.comm if self.distributed else None)
@@ -583,6 +602,19 @@ class StokesModel:
 
     def marker_velocity(self, u: np.ndarray) -> np.ndarray:
         """The velocity that moves the markers after a step ending with u (u itself)."""
+        return u
+
+    def lattice_response(self, b_node: np.ndarray) -> np.ndarray:
+        """The velocity (n_nodes, 2) at the lattice nodes of a per-node load b_node through
+        ``response`` (walls at rest), on every rank: the fast solver's rows read and written
+        on the lattice (StokesSolver.lattice_response, summed over the ranks when
+        distributed), else through the full vectors."""
+        s = self.solver
+        if not s.responds_on_lattice:
+            return s.lattice_velocity(s.solve_load(s.lattice_load(b_node)))
+        u = s.lattice_response(b_node)
+        if s.distributed:
+            s.comm.Allreduce(MPI.IN_PLACE, u)
         return u
 
     def marker_response(self, W: sp.spmatrix, F: np.ndarray) -> np.ndarray:

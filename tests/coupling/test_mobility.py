@@ -77,7 +77,7 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     cell = shapes.place(shapes.reference_shape(0.7), (79.5, 2.5), 0.0)  # across the seam
     p = shapes.reference_params(0.7)
     bodies = BodySet((SpringMembrane(cell[None], p),))
-    w = window_for(bodies, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False)
+    w = window_for(bodies, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=False)
     assert w is not None and 2 * w + 1 < sp_.grid.nx
     small = GreensTable(cp.flow, window=w)
     assert small.T.nbytes < 0.5 * full.T.nbytes
@@ -87,8 +87,8 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     with pytest.raises(ValueError, match="more than the Green's table window"):
         small.mobility(tr.weights(far))
     two = BodySet((SpringMembrane(np.stack([cell, cell - [40.0, 0.0]]), p),))
-    assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False) is None
-    assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=True) == w
+    assert window_for(two, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=False) is None
+    assert window_for(two, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=True) == w
 
 
 def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
@@ -108,7 +108,7 @@ def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
     h, ref = sp_.grid.h, shapes.reference_shape(0.7)
     cell = shapes.place(ref, (78.6, 4.0), 0.0)
     bodies = BodySet((SpringMembrane(cell[None], shapes.reference_params(0.7)),))
-    w = window_for(bodies, h, sp_.grid.nx, 0.5, 2.0, per_cell=True)
+    w = window_for(bodies, h, sp_.grid.nx, 2.0, per_cell=True)
     for table in (cp.greens, GreensTable(cp.flow, window=w)):
         cache = MobilityCache(table)
         for k in range(12):  # 0.35 h per step in x: 4.2 h in all, across x = 80

@@ -108,7 +108,7 @@ def test_matches_dolfinx_point_evaluation(element: str) -> None:
     W = fe_weights(lat, X, element, spaces.diagonal)
     U = interpolate(W, u_node)
     u_h = to_function(u_full, spaces.V)
-    # gmsh puts the mesh vertices on the lattice only to ~1e-11: on that mesh u_h(X) differs by
+    # a mesh's vertices may sit off the lattice by round-off: on such a mesh u_h(X) differs by
     # |grad u_h| * 1e-11. The exact reference is u_h on the mesh snapped to the lattice.
     raw = evaluate_function(u_h, X)
     geo = spaces.mesh.geometry.x
