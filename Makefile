@@ -2,7 +2,7 @@
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-APT    := python3-dolfinx python3-dolfinx-mpc python3-gmsh python3-pytest python3-venv \
+APT    := python3-dolfinx python3-dolfinx-mpc python3-pytest python3-venv \
           python3-scipy openmpi-bin
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
@@ -11,7 +11,7 @@ SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml Makefile
-	@/usr/bin/python3 -c "import dolfinx, dolfinx_mpc, gmsh" 2>/dev/null || { \
+	@/usr/bin/python3 -c "import dolfinx, dolfinx_mpc" 2>/dev/null || { \
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $(APT) >/dev/null; }
 	@[ -x $(PY) ] || /usr/bin/python3 -m venv --system-site-packages $(VENV)

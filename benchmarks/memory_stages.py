@@ -56,7 +56,8 @@ def main() -> None:
 
     guards = scene.guards(cfg)
     bodies = body_set(cfg, guards, scene.build_cells(cfg), None)
-    window = window_for(bodies, grid.h, grid.nx, half_width(cfg.ib.kernel), per_cell=False)
+    window = window_for(bodies, grid.h, grid.nx, guards.max_strain, half_width(cfg.ib.kernel),
+                        per_cell=False)
     rows = rows_for(bodies, grid.h, grid.ny, half_width(cfg.ib.kernel))
     table = GreensTable(flow, window, rows)
     heap.release()

@@ -22,7 +22,8 @@ COUPLINGS = {c.name: c for c in (ExplicitEuler, Midpoint, GreensImplicit, Krylov
 
 def _window(cfg, bodies, grid, guards, per_cell: bool) -> int | None:
     """The Green's table window of the scene (fem_rbc.coupling.greens.window_for)."""
-    return window_for(bodies, grid.h, grid.nx, half_width(cfg.ib.kernel), per_cell)
+    return window_for(bodies, grid.h, grid.nx, guards.max_strain, half_width(cfg.ib.kernel),
+                      per_cell)
 
 
 def _rows(cfg, bodies, grid, guards) -> tuple[int, int] | None:

@@ -96,15 +96,15 @@ class GreensTable:
         """Make the table hold the rows j_lo .. j_hi (those of the markers' kernels) and, with
         a window, the x offsets up to ``span`` (``span_steps``): if it does not, tabulate it
         again over its rows and these, widened by an eighth of the channel (at least MARGIN
-        rows) on each side, and over a window of span plus a quarter (collective: every rank
-        asks for the same).  True if it was tabulated again."""
+        rows) on each side, and over a window of span plus a half (collective: every rank asks
+        for the same).  True if it was tabulated again."""
         j0, j1 = self.rows
         rows_ok = j0 <= j_lo and j_hi <= j1
         window_ok = span is None or self.window is None or span <= self.window
         if rows_ok and window_ok:
             return False
         if not window_ok:
-            self._set_window(span + max(self.MARGIN, span // 4))
+            self._set_window(span + max(self.MARGIN, span // 2))
         grow = 0 if rows_ok else max(self.MARGIN, self.ny // 8)  # room for a while
         self._tabulate((min(j0, j_lo - grow), max(j1, j_hi + grow)))
         self.rebuilds += 1
@@ -127,18 +127,17 @@ class GreensTable:
         (J = S^T, A symmetric) and the (1, 0) block is the transpose of the (0, 1) block; the
         Lie splitting's response (projection after diffusion) is not symmetric."""
         rows, Wt = support(W)
-        i, j = rows % self.nx, rows // self.nx
-        return self.contract(Wt, lambda src: self.gather(i, j, src))
+        return self.contract(Wt, self.gather(rows % self.nx, rows // self.nx))
 
     @property
     def pairs(self) -> tuple[tuple[int, int], ...]:
         """The component pairs (c_a, c_b) that ``gather`` returns (symmetric: (1, 0) omitted)."""
         return ((0, 0), (1, 1), (0, 1)) if self.symmetric else ((0, 0), (1, 1), (0, 1), (1, 0))
 
-    def gather(self, i: np.ndarray, j: np.ndarray, src: slice = slice(None)) -> list[np.ndarray]:
-        """A^-1 between the lattice nodes (i, j) (n,), one (n_src, n) array G^T per component
-        pair of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b,
-        laid out (b, a) in C order, for the source nodes b of ``src`` (default all)."""
+    def gather(self, i: np.ndarray, j: np.ndarray) -> list[np.ndarray]:
+        """A^-1 between the lattice nodes (i, j) (n,), one (n, n) array G^T per component pair
+        of ``pairs``: G[a, b], component c_a at node a for a unit load on c_b at node b, laid
+        out (b, a) in C order (so that the sparse products of ``contract`` need no copy)."""
         S, n_d = self.T.shape[3], self.T.shape[-1]
         j = np.asarray(j) - self.rows[0]
         if j.size and (j.min() < 0 or j.max() >= S):
@@ -147,32 +146,21 @@ class GreensTable:
                              f"{self.rows[0]}..{self.rows[1]}")
         # flat index of T[par_b, cb, ca, j_b, j_a, di] at cb = ca = 0, di = i_a - i_b
         itype = np.int32 if self.T.size < 2**31 else np.int64
-        ib, jb = i[src, None].astype(itype), j[src, None].astype(itype)
+        ib, jb = i[:, None].astype(itype), j[:, None].astype(itype)
         base_t = self._offset_index(i[None, :].astype(itype) - ib)
         base_t += ((ib % 2) * (4 * S) + jb) * (S * n_d) + j[None, :].astype(itype) * n_d
         T = self.T.reshape(-1)
         # G^T of each component pair: offset by a view
         return [T[(2 * cb + ca) * n_d * S * S:].take(base_t) for ca, cb in self.pairs]
 
-    #: source nodes per gathered slab of ``contract`` (its memory: CHUNK x n per pair)
-    CHUNK = 128
-
-    def contract(self, Wt: sp.csr_matrix, rows_of) -> np.ndarray:
+    def contract(self, Wt: sp.csr_matrix, G_t: list[np.ndarray]) -> np.ndarray:
         """M = W^T G W (2M, 2M), interleaved, from Wt = W^T restricted to the gathered nodes
-        (M, n) and ``rows_of(src)``, the blocks G^T of ``gather`` for the source nodes of the
-        slice src: (G W)^T is summed over slabs of CHUNK source nodes, so the n x n blocks are
-        never held at once (the §3.1 case's peak memory)."""
-        m, n = Wt.shape
-        Wr = Wt.T.tocsr()  # (n, M): a slab's rows
-        GW_t = [np.zeros((m, n)) for _ in self.pairs]  # (G W)^T per pair
-        for b0 in range(0, n, self.CHUNK):
-            src = slice(b0, min(b0 + self.CHUNK, n))
-            W_src = Wr[src].T.tocsr()  # Wt's columns of the slab
-            for acc, g_t in zip(GW_t, rows_of(src)):
-                acc += W_src @ g_t
+        (M, n) and the gathered blocks G_t of ``gather``."""
+        m = Wt.shape[0]
         out = np.empty((m, 2, m, 2))
-        for (ca, cb), acc in zip(self.pairs, GW_t):
-            out[:, ca, :, cb] = Wt @ acc.T
+        for (ca, cb), g_t in zip(self.pairs, G_t):
+            GW_t = Wt @ g_t  # (G W)^T, (M, n)
+            out[:, ca, :, cb] = Wt @ GW_t.T
         if self.symmetric:
             out[:, 1, :, 0] = out[:, 0, :, 1].T
         return out.reshape(2 * m, 2 * m)
@@ -241,12 +229,8 @@ class MobilityCache:
             pos = self._positions(i, j, center)
         n_p = len(self.G_t[0])
         flat = pos.astype(np.int32 if n_p**2 < 2**31 else np.int64)
-
-        def rows_of(src: slice) -> list[np.ndarray]:  # G_P's entries, sources src
-            idx = flat[src, None] * n_p + flat[None, :]
-            return [g.reshape(-1).take(idx) for g in self.G_t]
-
-        return self.table.contract(Wt, rows_of)
+        flat = flat[:, None] * n_p + flat[None, :]  # G_P's entries between the support's nodes
+        return self.table.contract(Wt, [g.reshape(-1).take(flat) for g in self.G_t])
 
     def _center(self, i: np.ndarray) -> float:
         """The support's centre column (mid-range across the periodic seam), in [0, nx)."""
@@ -303,19 +287,28 @@ def span_steps(bodies, h: float, kernel_half_width: float, per_cell: bool) -> in
     return int(np.ceil(max(spans) / h)) + pad
 
 
-def window_for(bodies, h: float, nx: int, kernel_half_width: float,
+def window_for(bodies, h: float, nx: int, max_strain: float, kernel_half_width: float,
                per_cell: bool) -> int | None:
-    """The table window (lattice steps) for the markers now: their span with both kernels'
-    supports (``span_steps``) and GreensTable.MARGIN steps more (a cell that stretches or
-    turns beyond it widens the table by ``cover``).  ``per_cell`` (the preconditioner of
-    ``krylov``): each cell alone; else all markers together, which only a scene of one cell
-    and nothing else keeps narrow (None: every offset)."""
+    """The table window (lattice steps) of the scene.  ``per_cell`` (the preconditioner of
+    ``krylov``, each cell alone): the bound every cell stays within, half its perimeter, which
+    the strain guard bounds by (1 + max_strain) N l0, plus both kernels' supports (the table is
+    small whatever the channel, and is never tabulated again).  Else all markers together, which
+    only a scene of one cell and nothing else keeps narrow: the markers' span now plus both
+    supports (``span_steps``) and a quarter more (the dense scheme's table is the run's largest
+    array; a cell that stretches or turns beyond it widens it, ``GreensTable.cover``).  None:
+    every offset."""
     membranes = [b for b in bodies.bodies if b.kind == "membrane"] if bodies else []
     if not membranes:
         return None
-    if not per_cell and (len(bodies.bodies) != 1 or len(membranes[0].X) != 1):
+    if per_cell:
+        perimeter = max(float(np.max(np.broadcast_to(b.params.l0, (len(b.X),)))) * b.X.shape[1]
+                        for b in membranes)
+        window = int(np.ceil(0.5 * (1 + max_strain) * perimeter / h + 2 * kernel_half_width)) + 2
+    elif len(bodies.bodies) != 1 or len(membranes[0].X) != 1:
         return None
-    window = span_steps(bodies, h, kernel_half_width, per_cell) + GreensTable.MARGIN
+    else:
+        span = span_steps(bodies, h, kernel_half_width, per_cell)
+        window = span + max(GreensTable.MARGIN, span // 4)
     return window if 2 * window + 1 < nx else None
 
 

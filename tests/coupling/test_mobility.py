@@ -64,8 +64,9 @@ def test_total_force_reaches_fluid(stepper):
 def test_windowed_greens_table_is_the_full_one_where_it_applies():
     """A table of the offsets |di| <= window only: the same mobility, bit for bit, for a cell
     that spans less than the window, including one across the periodic seam (offsets near
-    nx - 1 are the negative ones); markers spanning more are refused; window_for bounds one
-    cell by half its stretched perimeter and declines scenes of several cells."""
+    nx - 1 are the negative ones); markers spanning more are refused until ``cover`` widens
+    the window; window_for takes one cell's span now (per cell, for krylov: half its
+    stretched perimeter) and declines scenes of several cells."""
     from fem_rbc.bodies import BodySet
     from fem_rbc.bodies.membrane import SpringMembrane
     from fem_rbc.coupling.greens import GreensTable, window_for
@@ -77,7 +78,7 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     cell = shapes.place(shapes.reference_shape(0.7), (79.5, 2.5), 0.0)  # across the seam
     p = shapes.reference_params(0.7)
     bodies = BodySet((SpringMembrane(cell[None], p),))
-    w = window_for(bodies, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=False)
+    w = window_for(bodies, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False)
     assert w is not None and 2 * w + 1 < sp_.grid.nx
     small = GreensTable(cp.flow, window=w)
     assert small.T.nbytes < 0.5 * full.T.nbytes
@@ -86,9 +87,15 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     far = np.r_[cell, cell[:5] + [30.0, 0.0]]
     with pytest.raises(ValueError, match="more than the Green's table window"):
         small.mobility(tr.weights(far))
+    span = int(np.ceil(np.ptp(far[:, 0]) / sp_.grid.h)) + 6  # the markers and both kernels
+    assert small.cover(0, sp_.grid.ny, span)  # widened (here to every offset): tabulated
+    assert small.window is None or small.window >= span
+    assert np.array_equal(small.mobility(tr.weights(far)), full.mobility(tr.weights(far)))
+    assert not small.cover(0, sp_.grid.ny, span)
     two = BodySet((SpringMembrane(np.stack([cell, cell - [40.0, 0.0]]), p),))
-    assert window_for(two, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=False) is None
-    assert window_for(two, sp_.grid.h, sp_.grid.nx, 2.0, per_cell=True) == w
+    assert window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=False) is None
+    bound = window_for(two, sp_.grid.h, sp_.grid.nx, 0.5, 2.0, per_cell=True)
+    assert bound >= w  # per cell: half the stretched perimeter, whatever the cell's shape now
 
 
 def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
@@ -108,7 +115,7 @@ def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
     h, ref = sp_.grid.h, shapes.reference_shape(0.7)
     cell = shapes.place(ref, (78.6, 4.0), 0.0)
     bodies = BodySet((SpringMembrane(cell[None], shapes.reference_params(0.7)),))
-    w = window_for(bodies, h, sp_.grid.nx, 2.0, per_cell=True)
+    w = window_for(bodies, h, sp_.grid.nx, 0.5, 2.0, per_cell=True)
     for table in (cp.greens, GreensTable(cp.flow, window=w)):
         cache = MobilityCache(table)
         for k in range(12):  # 0.35 h per step in x: 4.2 h in all, across x = 80
