@@ -356,6 +356,12 @@ class VariableStokes(_ContrastStokes):
     def response(self, load: np.ndarray) -> np.ndarray:
         raise NotImplementedError("the variable-viscosity operator has no fixed response")
 
+    def lattice_response(self, b_node: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("the variable-viscosity operator has no fixed response")
+
+    def marker_response(self, W, F: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("the variable-viscosity operator has no fixed response")
+
 
 #: fluid.viscosity_scheme -> the model class
 SCHEMES = {"constant_lhs": ConstantLHSStokes, "variable": VariableStokes}
