@@ -40,7 +40,8 @@ class GreensTable:
     ``cover`` widens the rows when the markers move beyond them (all solved again: the values
     are the same, so the mobility does not change).  None: every row."""
 
-    #: rows added on each side when ``cover`` widens the table
+    #: rows (and, for one cell's window, lattice steps) of room beyond the markers' kernels:
+    #: what ``rows_for`` adds, and the least that ``cover`` widens by
     MARGIN = 2
 
     def __init__(self, flow: FlowModel, window: int | None = None,
@@ -318,8 +319,13 @@ def rows_for(bodies, h: float, ny: int, kernel_half_width: float) -> tuple[int, 
     None (every row) if that leaves out less than a fifth of the rows."""
     if not bodies:
         return None
-    y = bodies.markers[:, 1]
-    pad = int(np.ceil(kernel_half_width)) + 1 + GreensTable.MARGIN
-    j0 = max(int(np.floor(y.min() / h)) - pad, 0)
-    j1 = min(int(np.ceil(y.max() / h)) + pad, ny)
+    j0, j1 = kernel_rows(bodies.markers[:, 1], h, kernel_half_width)
+    j0, j1 = max(j0 - GreensTable.MARGIN, 0), min(j1 + GreensTable.MARGIN, ny)
     return None if j1 - j0 + 1 > 0.8 * (ny + 1) else (j0, j1)
+
+
+def kernel_rows(y: np.ndarray, h: float, kernel_half_width: float) -> tuple[int, int]:
+    """The lowest and highest lattice row (unclipped) that the kernels of markers at heights y
+    (above the first row) reach."""
+    pad = int(np.ceil(kernel_half_width)) + 1
+    return int(np.floor(y.min() / h)) - pad, int(np.ceil(y.max() / h)) + pad

@@ -32,7 +32,7 @@ import numpy as np
 from fem_rbc.bodies import BodySet
 from fem_rbc.coupling.base import BodyForcing, Requirements
 from fem_rbc.coupling.dlm import solve_constrained
-from fem_rbc.coupling.greens import GreensTable, span_steps
+from fem_rbc.coupling.greens import GreensTable, kernel_rows, span_steps
 from fem_rbc.coupling.transfer import Transfer, half_width
 from fem_rbc.flow.model import FlowModel, FlowState
 from fem_rbc.timing import Timer
@@ -63,7 +63,6 @@ class GreensImplicit:
         self.flow, self.transfer, self.timer = flow, transfer, timer
         with timer("greens_table_setup"):
             self.greens = GreensTable(flow, window, rows)
-        self._pad = int(np.ceil(half_width(transfer.kernel))) + 1
 
     #: the table's window bounds each cell's markers alone (krylov) or all together
     per_cell = False
@@ -71,13 +70,11 @@ class GreensImplicit:
     def cover(self, bodies: BodySet) -> None:
         """Widen the Green's table's rows or window if the markers' kernels reach beyond
         them."""
-        h, X = self.transfer.lattice.h, bodies.markers
-        y = X[:, 1] - self.transfer.lattice.y0
+        lat, hw = self.transfer.lattice, half_width(self.transfer.kernel)
         span = None if self.greens.window is None else \
-            span_steps(bodies, h, half_width(self.transfer.kernel), self.per_cell)
+            span_steps(bodies, lat.h, hw, self.per_cell)
         with self.timer("greens_table_setup"):
-            self.greens.cover(int(np.floor(y.min() / h)) - self._pad,
-                              int(np.ceil(y.max() / h)) + self._pad, span)
+            self.greens.cover(*kernel_rows(bodies.markers[:, 1] - lat.y0, lat.h, hw), span)
 
     def initial_flow(self, bodies: BodySet) -> FlowState:
         self.flow.track(bodies)

@@ -34,6 +34,7 @@ import scipy.sparse.linalg as spla
 from fem_rbc.bodies import BodySet
 from fem_rbc.coupling.greens import MobilityCache
 from fem_rbc.coupling.implicit import GreensImplicit
+from fem_rbc.flow.fast import contiguous_parts
 
 
 def spans(sizes) -> list[slice]:
@@ -73,9 +74,8 @@ class KrylovImplicit(GreensImplicit):
         """The cells whose blocks this rank computes: a contiguous range, the cells split as
         evenly as they go over the ranks (every rank runs GMRES alike on the gathered
         preconditioner)."""
-        counts = [len(c) for c in np.array_split(np.arange(n_cells), self.comm.size)]
-        start = sum(counts[: self.comm.rank])
-        return range(start, start + counts[self.comm.rank])
+        part = contiguous_parts(n_cells, self.comm.size)[self.comm.rank]
+        return range(part.start, part.stop)
 
     def _mobility(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
         """M f = J R S f for marker forces f (2 M,), interleaved."""

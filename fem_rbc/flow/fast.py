@@ -69,7 +69,8 @@ class CirculantBanded:
         rank, size = (0, 1) if self.comm is None else (self.comm.rank, self.comm.size)
         #: each rank's wavenumbers (the blocks it factorises and solves) and rows (the
         #: unknowns of every column it transforms in x), contiguous ranges in rank order
-        self.k_parts, self.row_parts = _split(self.n_k, size), _split(self.m, size)
+        self.k_parts, self.row_parts = contiguous_parts(self.n_k, size), \
+            contiguous_parts(self.m, size)
         self.k0, self.k1 = self.k_parts[rank].start, self.k_parts[rank].stop
 
         def vals(k: np.ndarray) -> np.ndarray:  # C_s's entries in the Fourier blocks k0 + k
@@ -169,8 +170,9 @@ class CirculantBanded:
         return np.fft.irfft(Y, n=self.n_col, axis=0)
 
 
-def _split(n: int, size: int) -> list[slice]:
-    """range(n) in ``size`` contiguous slices of sizes differing by at most one."""
+def contiguous_parts(n: int, size: int) -> list[slice]:
+    """range(n) in ``size`` contiguous slices of sizes differing by at most one, the larger
+    first (np.array_split's): the share of each of ``size`` ranks."""
     ends = np.cumsum([0] + [len(c) for c in np.array_split(np.arange(n), size)])
     return [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import time
 from collections.abc import Collection
 from dataclasses import dataclass
+from functools import cached_property
 
 import dolfinx.fem
 import dolfinx.fem.petsc
@@ -38,7 +39,7 @@ from petsc4py import PETSc
 
 from fem_rbc import heap
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
-from fem_rbc.flow.fast import FastSaddle
+from fem_rbc.flow.fast import FastSaddle, contiguous_parts
 from fem_rbc.flow.fields import assemble_load
 from fem_rbc.flow.iterative import stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
@@ -385,21 +386,21 @@ class StokesSolver:
         solution on every rank."""
         comm = self.comm
         n = self.n_ur + self.n_pr
-        rows = np.array_split(np.arange(n), comm.size)
+        rows = contiguous_parts(n, comm.size)
         parts = None
         if comm.rank == 0:
             S.sort_indices()
             parts = []
             for r in rows:
-                a, b = S.indptr[r[0]], S.indptr[r[-1] + 1]
-                parts.append((S.indptr[r[0]:r[-1] + 2] - a, S.indices[a:b], S.data[a:b]))
+                a, b = S.indptr[r.start], S.indptr[r.stop]
+                parts.append((S.indptr[r.start:r.stop + 1] - a, S.indices[a:b], S.data[a:b]))
         indptr, indices, data = comm.scatter(parts, root=0)
         m = len(indptr) - 1
         self.S = PETSc.Mat().createAIJ(
             size=((m, n), (m, n)), csr=(indptr.astype(PETSc.IntType),
                                         indices.astype(PETSc.IntType), data), comm=comm)
         self.x, self.b = self.S.createVecs()
-        self._own = slice(int(rows[comm.rank][0]), int(rows[comm.rank][-1]) + 1)
+        self._own = rows[comm.rank]
         self.ksp = self._make_ksp(comm)
 
     def _make_ksp(self, comm=PETSc.COMM_SELF) -> PETSc.KSP:
@@ -535,18 +536,23 @@ class StokesSolver:
         Distributed: the nodes of the other ranks' rows are zero, a sum over the ranks gives
         the field (collective)."""
         cb = self.fast.solver
-        if not hasattr(self, "_rows"):  # where this rank's rows sit on the lattice
-            sub = cb.perm[:, cb.row_parts[0 if cb.comm is None else cb.comm.rank]]
-            pos = np.flatnonzero(sub < self.n_ur)
-            node_comp = sub.ravel()[pos] + 2 * self.spaces.grid.nx  # 2 node + c, node = r//2 + nx
-            self._rows = (sub.shape, pos, node_comp)
-        shape, pos, node_comp = self._rows
+        shape, pos, node_comp = self._lattice_rows
         R = np.zeros(shape)
         R.ravel()[pos] = b_node.ravel()[node_comp]
         x = cb.solve_rows(R[..., None])
         out = np.zeros((len(b_node), 2))
         out.ravel()[node_comp] = x.ravel()[pos]
         return out
+
+    @cached_property
+    def _lattice_rows(self) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
+        """Where this rank's rows of the Fourier solve sit on the lattice: their shape, the
+        flat positions of the velocity unknowns among them and the flat (node, component)
+        index 2 node + c of each (node = r // 2 + nx for the reduced velocity unknown r)."""
+        cb = self.fast.solver
+        sub = cb.perm[:, cb.row_parts[0 if cb.comm is None else cb.comm.rank]]
+        pos = np.flatnonzero(sub < self.n_ur)
+        return sub.shape, pos, sub.ravel()[pos] + 2 * self.spaces.grid.nx
 
     def lattice_velocity(self, u_full: np.ndarray) -> np.ndarray:
         """(n_nodes, 2) velocity at the lattice nodes (node = j*nx + i) from a full vector."""
@@ -624,11 +630,10 @@ class StokesModel:
         (StokesSolver.lattice_response); distributed, each rank interpolates its rows' nodes
         and the markers' velocities are summed over the ranks."""
         s = self.solver
-        if not s.responds_on_lattice:
-            return W.T @ s.lattice_velocity(s.solve_load(s.lattice_load(W @ F)))
-        U = np.ascontiguousarray(W.T @ s.lattice_response(W @ F))
-        if s.distributed:
-            s.comm.Allreduce(MPI.IN_PLACE, U)
+        if not (s.responds_on_lattice and s.distributed):
+            return W.T @ self.lattice_response(W @ F)
+        U = np.ascontiguousarray(W.T @ s.lattice_response(W @ F))  # this rank's rows only
+        s.comm.Allreduce(MPI.IN_PLACE, U)  # the markers' velocities, not the field, summed
         return U
 
     def initial_state(self, forcing: Forcing | None) -> FlowState:
