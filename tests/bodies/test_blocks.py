@@ -35,6 +35,14 @@ def test_blocks_of_some_cells_are_those_of_the_whole_set():
     assert bodies.block_sizes() == [len(b) for b in whole]
     wall = rep.node_blocks(bodies.bodies)
     assert np.abs(wall).max() > 0  # the third cell feels the wall
+    X, p = bodies.bodies[0].X, bodies.bodies[0].params
+    N = X.shape[1]
+    for c in range(3):  # the reference: the cell's own Jacobian, its nodes' wall blocks added
+        ref = model.force_jacobian(X[c], p.take([c]))
+        for i in range(2):
+            for j in range(2):
+                ref[i::2, j::2][np.diag_indices(N)] += wall[c * N:(c + 1) * N, i, j]
+        assert np.allclose(whole[c], ref, rtol=0, atol=1e-12 * np.abs(ref).max()), c
     for cells in ([0], [1], [2], [0, 2], [1, 2], [0, 1, 2], []):
         part = bodies.force_blocks(cells)
         assert len(part) == len(cells)
