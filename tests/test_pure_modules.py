@@ -40,8 +40,10 @@ def test_imports_without_fenicsx(module):
 
 
 def test_blocking_works():
-    """The check itself: a dolfinx module does fail under the block."""
+    """The check itself: a FEniCSx module does fail under the block, on a blocked import."""
     r = subprocess.run([sys.executable, "-c", SCRIPT.format(blocked=BLOCKED,
                                                             module="fem_rbc.flow.stokes")],
                        cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "dolfinx" in r.stderr.strip().splitlines()[-1]
+    last = r.stderr.strip().splitlines()[-1]
+    assert r.returncode != 0 and "ModuleNotFoundError: import of" in last
+    assert last.split("import of ")[1].split()[0] in BLOCKED, last

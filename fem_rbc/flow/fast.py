@@ -283,9 +283,15 @@ class SaddleRows:
 
 
 def circulant_stencil(S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col: int,
-                      tol: float = 1e-11, perm: np.ndarray | None = None) -> Stencil:
+                      tol: float = 1e-11, perm: np.ndarray | None = None, start: int = 0,
+                      comm=None) -> Stencil:
     """The first block row of S, refused (ValueError) unless S equals the block-circulant
-    matrix it defines to ``tol`` relative (``perm``: the column layout, if known)."""
+    matrix it defines to ``tol`` relative (``perm``: the column layout, if known).
+
+    S may be one rank's share of the rows, rows [start, start + S.shape[0]) of the matrix
+    (fem_rbc.flow.rows.RowBlock): with ``comm`` the ranks' rows of block row 0 are gathered
+    (1/n_col of the matrix) and each rank checks its own rows; the stencil is every rank's,
+    the refusal too (collective)."""
     column = np.asarray(column)
     if perm is None:
         perm, _ = _columns(column, np.asarray(key), n_col)
@@ -293,9 +299,12 @@ def circulant_stencil(S: sp.spmatrix, column: np.ndarray, key: np.ndarray, n_col
         S = sp.csr_matrix(S)  # no copy of a CSR matrix
     local = np.empty(len(column), dtype=np.int64)
     local[perm] = np.arange(perm.shape[1])[None, :]
-    entries = _first_block_row(S, column, local, n_col)
-    _check_circulant(S, perm, column, local, *entries, tol)
-    return Stencil(*entries)
+    entries = _first_block_row(S, column, local, n_col, start)
+    if comm is not None and comm.size > 1:
+        entries = tuple(np.concatenate(e) for e in zip(*comm.allgather(entries)))
+    stencil = Stencil(*entries)
+    _check_circulant(S, stencil, column, local, perm.shape, tol, start, comm)
+    return stencil
 
 
 def _columns(column: np.ndarray, key: np.ndarray, n_col: int) -> tuple[np.ndarray, np.ndarray]:
@@ -311,49 +320,70 @@ def _columns(column: np.ndarray, key: np.ndarray, n_col: int) -> tuple[np.ndarra
     return order, keys[0]
 
 
-def _first_block_row(S: sp.csr_matrix, column, local, n_col):
-    """(shift, local row, local column, value) of the entries of block row 0: the C_s (in
-    the order of S's rows and, within a row, of its entries)."""
-    rows = np.nonzero(column == 0)[0]
-    sub = S[rows].tocoo()
+def _first_block_row(S: sp.csr_matrix, column, local, n_col, start: int = 0):
+    """(shift, local row, local column, value) of the entries of block row 0 among S's rows
+    (rows start ..): the C_s (in the order of S's rows and, within a row, of its entries)."""
+    rows = start + np.arange(S.shape[0])
+    rows = rows[column[rows] == 0]
+    sub = S[rows - start].tocoo()
     r, c, v = rows[sub.row], sub.col, sub.data
     return (column[c] % n_col).astype(np.int64), local[r], local[c], v.astype(float)
 
 
-def _check_circulant(S: sp.csr_matrix, perm, column, local, s, a, b, v, tol,
-                     chunk_entries: int = 1 << 18) -> None:
-    """Refuse S unless it equals the block-circulant matrix of its first block row: the
-    largest |S - S_c| over the entries of either, compared block row by block row (a few at a
-    time, never a second matrix of S's size)."""
-    n_col, m = perm.shape
-    scale = 0.0 if not S.nnz else float(S.abs_max) if hasattr(S, "abs_max") else \
-        float(np.abs(S.data).max())
-    dev = 0.0
+def _abs_max(S) -> float:
+    if not S.nnz:
+        return 0.0
+    return float(S.abs_max) if hasattr(S, "abs_max") else float(np.abs(S.data).max())
+
+
+def _check_circulant(S: sp.csr_matrix, st: Stencil, column, local, shape: tuple[int, int],
+                     tol: float, start: int = 0, comm=None, chunk_entries: int = 1 << 16
+                     ) -> None:
+    """Refuse S (rows start ..) unless it equals the block-circulant matrix of the stencil
+    st: the largest |S - S_c| over the entries of either, a few rows at a time (never a
+    second matrix of S's size); with ``comm``, over every rank's rows (collective).  ``shape``:
+    (n_col, m), the columns and the unknowns per column."""
+    scale, dev = _abs_max(S), 0.0
+    if comm is not None and comm.size > 1:
+        scale = max(comm.allgather(scale))
     if scale > 0:
-        # an entry (row a of block row I, column b of block column I + s) as one key
-        ref = np.sort((s * m + a) * m + b)
-        ref_v = -v[np.argsort((s * m + a) * m + b)]
-        n_key = n_col * m * m
-        per_row = max(S.nnz // n_col, 1)
-        step = max(1, chunk_entries // per_row)
-        for I0 in range(0, n_col, step):
-            blk = perm[I0:I0 + step]  # (nc, m): the unknowns of block rows I0 ..
-            nc = blk.shape[0]
-            sub = S[blk.ravel()].tocoo()
-            row = sub.row.astype(np.int64)  # the keys exceed int32
-            I_loc, a_e = row // m, row % m
-            s_e = (column[sub.col] - I0 - I_loc) % n_col
-            keys = np.concatenate([I_loc * n_key + (s_e * m + a_e) * m + local[sub.col],
-                                   (np.arange(nc)[:, None] * n_key + ref[None, :]).ravel()])
-            diff = np.concatenate([sub.data, np.tile(ref_v, nc)])
-            order = np.argsort(keys, kind="stable")
-            keys, diff = keys[order], diff[order]
-            start = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
-            dev = max(dev, float(np.abs(np.add.reduceat(diff, start)).max()))
+        n_own = S.shape[0]
+        step = max(1, chunk_entries // max(S.nnz // max(n_own, 1), 1))
+        order = np.argsort(st.a, kind="stable")
+        for r0 in range(0, n_own, step):
+            rows = np.arange(r0, min(r0 + step, n_own))
+            dev = max(dev, _deviation(S[rows].tocoo(), start + rows, st, order, column,
+                                      local, shape))
+    if comm is not None and comm.size > 1:
+        dev = max(comm.allgather(dev))
     if dev > tol * scale:
         raise ValueError(f"the operator is not invariant under the column shift (relative "
                          f"deviation {dev / scale:.2e}): flow.solver fast needs a uniform "
                          f"periodic channel mesh")
+
+
+def _deviation(sub: sp.coo_matrix, rows: np.ndarray, st: Stencil, order: np.ndarray,
+               column, local, shape: tuple[int, int]) -> float:
+    """max |S - S_c| over the entries of the given rows (``sub``: their entries, row i being
+    unknown rows[i]); ``order`` sorts the stencil by its local row a.  Row i of block row I
+    expects the stencil's entries of row local[rows[i]], at the columns of block column I + s."""
+    n_col, m = shape
+    a_sorted = st.a[order]
+    lo = np.searchsorted(a_sorted, local[rows], "left")
+    cnt = np.searchsorted(a_sorted, local[rows], "right") - lo
+    i_ref = np.repeat(np.arange(len(rows)), cnt)
+    idx = order[np.repeat(lo - (np.cumsum(cnt) - cnt), cnt) + np.arange(int(cnt.sum()))]
+    i_e = sub.row.astype(np.int64)  # the keys exceed int32
+    s_e = (column[sub.col] - column[rows][i_e]) % n_col
+    keys = np.concatenate([(i_e * n_col + s_e) * m + local[sub.col],
+                           (i_ref * n_col + st.s[idx]) * m + st.b[idx]])
+    diff = np.concatenate([sub.data, -st.v[idx]])
+    if not len(keys):
+        return 0.0
+    srt = np.argsort(keys, kind="stable")
+    keys, diff = keys[srt], diff[srt]
+    first = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
+    return float(np.abs(np.add.reduceat(diff, first)).max())
 
 
 def velocity_layout(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:

@@ -45,7 +45,13 @@ Fourier blocks (fem_rbc.flow.fast.CirculantBanded, the structure of the FISHPAK 
 dissertation used for these subproblems; at 91k unknowns measured 3.7 against 6.2 ms for a
 velocity solve, 0.9 against 3.2 ms for the preconditioner); an operator that is not (or
 ``layout=None``) gets a sparse factorisation instead: one Cholesky factor of A_r per component
-(fem_rbc.flow.stokes.ComponentCholesky), LU factors of Mp and the pinned Ap.  Rank-0 algebra.
+(fem_rbc.flow.stokes.ComponentCholesky), LU factors of Mp and the pinned Ap.
+
+On several ranks (``distributed_cg``) the operators are held by rows (fem_rbc.flow.rows): A_r,
+Mp and Ap give their checked first block rows (fem_rbc.flow.fast.circulant_stencil) and are
+solved through Fourier blocks split over the ranks; B_r and B_r^T are applied by rows, each
+rank its rows, the products gathered.  Every rank then holds the same vectors and runs the same
+iteration: the serial one's arithmetic up to the round-off of the split solves.
 """
 
 from __future__ import annotations
@@ -55,7 +61,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem_rbc.flow.constraints import pressure_reduction
-from fem_rbc.flow.fast import CirculantBanded, pressure_layout, velocity_layout
+from fem_rbc.flow.fast import (
+    CirculantBanded,
+    Stencil,
+    circulant_stencil,
+    pressure_layout,
+    velocity_layout,
+)
 
 
 class CahouetChabardCG:
@@ -67,6 +79,9 @@ class CahouetChabardCG:
     the weights of C.  ``cahouet_chabard=False`` drops the Laplacian term (C = mu Mp^{-1},
     the stationary preconditioner; for the comparison in the tests).  ``layout``: (nx, ny) of
     the channel lattice, for the Fourier-block factors (module doc); None: sparse factors.
+    ``comm``: A_r, Mp and Ap are then their stencils (fem_rbc.flow.fast.Stencil), solved
+    over the ranks, and B_r, ``BT_r`` row-distributed (fem_rbc.flow.rows.RowBlock): every
+    call is collective (``distributed_cg``).
 
     After each ``solve``: ``last_iterations`` (CG iterations), ``last_residual`` (the final
     sqrt((r, z) / (r^0, z^0))); ``total_iterations`` and ``solves`` accumulate.  ``factors``
@@ -75,22 +90,24 @@ class CahouetChabardCG:
 
     def __init__(self, A_r: sp.spmatrix, B_r: sp.spmatrix, Mp: sp.spmatrix, Ap: sp.spmatrix,
                  mu: float, c_mass: float, rtol: float = 1e-10, max_it: int = 500,
-                 cahouet_chabard: bool = True, layout: tuple[int, int] | None = None):
+                 cahouet_chabard: bool = True, layout: tuple[int, int] | None = None,
+                 comm=None, BT_r=None):
         if mu < 0 or c_mass < 0 or mu == c_mass == 0:
             raise ValueError(f"the Stokes operator needs mu >= 0, alpha rho/dt >= 0, not both "
                              f"zero (got mu = {mu}, alpha rho/dt = {c_mass})")
         if not cahouet_chabard and mu == 0:
             raise ValueError("without the Cahouet-Chabard term the preconditioner is mu Mp^-1, "
                              "which is zero at mu = 0")
-        self.B = sp.csr_matrix(B_r)
-        self.BT = self.B.T.tocsr()
+        self.B = B_r if BT_r is not None else sp.csr_matrix(B_r)
+        self.BT = BT_r if BT_r is not None else self.B.T.tocsr()
         self.n_ur, self.n_pr = self.B.shape[1], self.B.shape[0]
-        if Mp.shape != (self.n_pr + 1,) * 2 or Ap.shape != Mp.shape:
+        self.comm = comm
+        if sp.issparse(Mp) and (Mp.shape != (self.n_pr + 1,) * 2 or Ap.shape != Mp.shape):
             raise ValueError("Mp and Ap must act on the unpinned pressure (n_pr + 1 unknowns)")
         self.mu, self.c = float(mu), float(c_mass) if cahouet_chabard else 0.0
         self.rtol, self.max_it = rtol, max_it
         self.factors: dict[str, str] = {}
-        self.vel = self._velocity_solver(sp.csr_matrix(A_r), layout)
+        self.vel = self._velocity_solver(A_r, layout)
         self.mass = self._pressure_solver("Mp", Mp, layout, pin=False) if self.mu else None
         self.lap = self._pressure_solver("Ap", Ap, layout, pin=True) if self.c else None
         self.last_iterations = 0
@@ -101,15 +118,16 @@ class CahouetChabardCG:
         if layout is not None:
             nx, ny = layout
             try:
-                cb = CirculantBanded(A_r, *velocity_layout(nx, ny), nx // 2)
+                cb = CirculantBanded(A_r, *velocity_layout(nx, ny), nx // 2, comm=self.comm)
                 self.factors["A_r"] = "fft"
                 return cb.solve
             except (ValueError, np.linalg.LinAlgError):
-                pass
+                if isinstance(A_r, Stencil):  # no matrix to factorise otherwise
+                    raise
         from fem_rbc.flow.stokes import ComponentCholesky
 
         self.factors["A_r"] = "sparse"
-        return ComponentCholesky(A_r).solve
+        return ComponentCholesky(sp.csr_matrix(A_r)).solve
 
     def _pressure_solver(self, name: str, S: sp.spmatrix, layout, pin: bool):
         """x of S x = b on the unpinned pressure; ``pin``: S is singular (the constant), b is
@@ -118,12 +136,14 @@ class CahouetChabardCG:
             nx, ny = layout
             try:
                 cb = CirculantBanded(S, *pressure_layout(nx // 2, ny // 2), nx // 2,
-                                     pin_key=0 if pin else None)
+                                     pin_key=0 if pin else None, comm=self.comm)
                 self.factors[name] = "fft"
                 return cb.solve
             except (ValueError, np.linalg.LinAlgError):
-                pass
+                if isinstance(S, Stencil):
+                    raise
         self.factors[name] = "sparse"
+        S = sp.csr_matrix(S)
         if not pin:
             return spla.splu(sp.csc_matrix(S)).solve
         lu = spla.splu(sp.csc_matrix(S)[1:, 1:])  # the pinned Neumann problem: (2.59)
@@ -185,3 +205,21 @@ def stokes_cg(solver, A_r: sp.spmatrix, B_r: sp.spmatrix, Mp: sp.spmatrix, Ap: s
     kw.setdefault("rtol", solver.params.rtol)
     kw.setdefault("layout", (solver.spaces.grid.nx, solver.spaces.grid.ny))
     return CahouetChabardCG(A_r, B_r, Mp, Ap, solver.params.mu, solver.c_mass, **kw)
+
+
+def distributed_cg(A_r, B_r, BT_r, Mp, Ap, mu: float, c_mass: float, layout: tuple[int, int],
+                   comm, **kw) -> CahouetChabardCG:
+    """The CG over the ranks (module doc) from row-distributed operators
+    (fem_rbc.flow.rows.RowBlock; collective): A_r (reduced velocity), B_r and B_r^T (pinned),
+    Mp and Ap (on the unpinned reduced pressure).  No rank holds a whole matrix: A_r, Mp and Ap
+    give their first block rows, checked for shift invariance over every rank's rows (a
+    ValueError on every rank if one is not), B_r and B_r^T stay by rows."""
+    nx, ny = layout
+
+    def stencil(rows, column_key) -> Stencil:
+        return circulant_stencil(rows.csr, *column_key, nx // 2, start=rows.start, comm=comm)
+
+    p_layout = pressure_layout(nx // 2, ny // 2)
+    return CahouetChabardCG(stencil(A_r, velocity_layout(nx, ny)), B_r, stencil(Mp, p_layout),
+                            stencil(Ap, p_layout), mu, c_mass, layout=layout, comm=comm,
+                            BT_r=BT_r, **kw)

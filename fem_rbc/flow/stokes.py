@@ -10,13 +10,15 @@ by default (``solver="fast"``) through its Fourier blocks in x (fem_rbc.flow.fas
 is invariant under 2h shifts of the periodic channel), else by MUMPS.  A step then costs two
 sparse mat-vecs and one back-substitution; no FE assembly.
 
-Parallel runs (mpirun) assemble the forms distributed over the ranks and gather them on rank 0,
-which applies the constraint reduction.  With ``distribute`` (the plain Stokes models) the
-factors are then shared: ``fast`` splits its Fourier blocks over the ranks (fem_rbc.flow.fast),
-``mumps`` factorises rank 0's operator scattered by rows in parallel; every rank forms the
-right-hand sides and holds the solution.  Otherwise rank 0 factorises and solves and the
-solution is broadcast (the Lie splitting and the viscosity-contrast models, whose own algebra
-around the solve is rank 0's).  The iterative
+Parallel runs (mpirun) assemble the forms distributed over the ranks; each rank reduces its own
+rows (fem_rbc.flow.rows: K^T A K is a sum over the rows of A) and the shares are summed by rows.
+With ``distribute`` (the plain Stokes models) no rank holds a whole matrix: ``fast`` checks the
+saddle point's rows for shift invariance on every rank and splits its Fourier blocks over the
+ranks (fem_rbc.flow.fast), ``mumps`` factorises the rows in parallel, ``iterative`` runs the
+same CG on every rank with its operators by rows (fem_rbc.flow.iterative.distributed_cg); every
+rank forms the right-hand sides and holds the solution.  Otherwise the shares are summed on
+rank 0, which factorises and solves, and the solution is broadcast (the Lie splitting and the
+viscosity-contrast models, whose own algebra around the solve is rank 0's).  The iterative
 alternatives are ``iterative`` (the dissertation's §2.6.2: CG on the pressure with Cahouet-Chabard
 preconditioning, eqs. 2.55-2.73, fem_rbc.flow.iterative; stationary and non-stationary) and
 ``fieldsplit`` (Schur-complement preconditioned FGMRES, stationary only).
@@ -29,8 +31,6 @@ from collections.abc import Collection
 from dataclasses import dataclass
 from functools import cached_property
 
-import dolfinx.fem
-import dolfinx.fem.petsc
 import numpy as np
 import scipy.sparse as sp
 import ufl
@@ -39,14 +39,17 @@ from petsc4py import PETSc
 
 from fem_rbc import heap
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
-from fem_rbc.flow.fast import FastSaddle, contiguous_parts
+from fem_rbc.flow.fast import FastSaddle, circulant_stencil, contiguous_parts
 from fem_rbc.flow.fields import assemble_load
-from fem_rbc.flow.iterative import stokes_cg
+from fem_rbc.flow.iterative import distributed_cg, stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
+from fem_rbc.flow.rows import RowBlock, assemble_rows, to_owners, to_root
 from fem_rbc.flow.spaces import FlowSpaces, scalar_space, trial_test
 from fem_rbc.timing import Timer
 
 SOLVERS = ("fast", "mumps", "fieldsplit", "iterative")
+#: the solvers that ``distribute`` splits over the ranks
+DISTRIBUTED = ("fast", "mumps", "iterative")
 #: what StokesSolver(keep=...) may hold after set-up
 KEEPABLE = ("A", "M", "B", "Mp", "S_r", "cg_inputs")
 
@@ -94,14 +97,8 @@ def _to_scipy(A: PETSc.Mat, comm: MPI.Comm, destroy: bool = False) -> sp.csr_mat
 
 def assemble_scipy(form, comm: MPI.Comm) -> sp.csr_matrix | None:
     """The matrix of a bilinear form on rank 0 (None elsewhere), without the explicit zeros of
-    the blocked assembly (a vector form stores the zero couplings of the two components: half
-    the entries of a component-diagonal operator); the PETSc matrix is freed on the way."""
-    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(form))
-    A.assemble()
-    out = _to_scipy(A, comm, destroy=True)
-    if out is not None:
-        out.eliminate_zeros()
-    return out
+    the blocked assembly (fem_rbc.flow.rows.assemble_rows, gathered)."""
+    return assemble_rows(form, comm).gather()
 
 
 def saddle_matrix(A: sp.csr_matrix, B: sp.csr_matrix) -> sp.csr_matrix:
@@ -196,13 +193,14 @@ class StokesSolver:
         default none is held (``mat`` is empty, ``S_r`` None): at the §3.1 case they would be
         115 MB, the fast solver's factors 68 MB.
 
-        ``distribute`` (``fast`` on several ranks): the Fourier blocks are split over the ranks
-        (fem_rbc.flow.fast.CirculantBanded), each factorising and solving its own wavenumbers;
-        ``solve``, ``solve_load`` and ``back_substitute`` are then collective and every rank
-        forms the right-hand side and the full solution itself (one allgather per solve
-        instead of rank 0's solve and a broadcast).  The models that do their own rank-0
-        algebra around ``back_substitute`` (the Lie splitting, the viscosity contrast) keep
-        the default."""
+        ``distribute`` (``fast``, ``mumps``, ``iterative`` on several ranks): the operator
+        stays by rows over the ranks, never gathered (module doc); ``fast`` splits its Fourier
+        blocks over the ranks (fem_rbc.flow.fast.CirculantBanded), each factorising and
+        solving its own wavenumbers; ``solve``, ``solve_load`` and ``back_substitute`` are then
+        collective and every rank forms the right-hand side and the full solution itself (one
+        allgather per solve instead of rank 0's solve and a broadcast).  The models that do
+        their own rank-0 algebra around ``back_substitute`` (the Lie splitting, the viscosity
+        contrast) keep the default."""
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
         if params.solver == "fieldsplit" and params.alpha != 0:
@@ -215,18 +213,24 @@ class StokesSolver:
             raise ValueError(f"keep: unknown {sorted(unknown)}; choose from {KEEPABLE}")
         self.spaces, self.params, self.comm = spaces, params, comm
         self.keep = frozenset(keep)
-        #: the fast solve split over the ranks (collective; every rank holds the solution)
-        self.distributed = distribute and comm.size > 1 and params.solver in ("fast", "mumps")
+        #: the solve split over the ranks (collective; every rank holds the solution)
+        self.distributed = distribute and comm.size > 1 and params.solver in DISTRIBUTED
+        if self.distributed and self.keep & {"S_r", "cg_inputs"}:
+            raise ValueError("keep: the reduced operator (S_r, cg_inputs) is rank 0's; a "
+                             "distributed solver holds it by rows only")
         self.timings: dict[str, float] = {}
         t0 = time.perf_counter()
         self.red: Reduction = build_reduction(spaces, params.u_bottom, params.u_top)
+        self.n_ur, self.n_pr = self.red.K_u.shape[1], self.red.K_p.shape[1]
+        self.Kt = self.red.K_u.T.tocsr()
         self.mat: dict[str, sp.csr_matrix] = {}
         self.ksp = self.fast = self.cg = self.S_r = self.KtM = None
         self.c_mass = params.alpha * params.rho / params.dt
         # one form at a time, each reduced and dropped before the next (the set-up's peak
-        # memory); rank 0 does the linear algebra, every rank the (collective) assembly.  The
-        # body force's load and the pressure weight are linear forms, assembled as vectors:
-        # the mass matrices only where an operator or a model needs them
+        # memory).  Every rank assembles its rows and forms their share of the reduced blocks
+        # (fem_rbc.flow.rows); the shares are summed by rows over the ranks (distributed) or
+        # on rank 0.  The body force's load and the pressure weight are linear forms,
+        # assembled as vectors: the mass matrices only where an operator or a model needs them
         self._load_vectors()
         M = self._assemble("M") if self.c_mass or "M" in self.keep else None
         blocks = {"A_r": self._velocity_block(self._assemble("A"), M)}
@@ -240,21 +244,18 @@ class StokesSolver:
             self._assemble("Mp")
         self.timings["assemble_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        if comm.rank == 0:
-            self._factorise(blocks)
-        elif self.distributed:  # this rank's share of the factors; the operator is rank 0's
-            self.n_ur, self.n_pr = self.red.K_u.shape[1], self.red.K_p.shape[1]
-            if params.solver == "fast":
-                self.fast = FastSaddle(None, self.n_ur, spaces.grid.nx, spaces.grid.ny, comm)
-            else:
-                self._distributed_mumps(None)
         if self.distributed:
-            self._share_rhs_data()
+            self._factorise_distributed(blocks)
+        else:
+            blocks = self._on_root(blocks)
+            if comm.rank == 0:
+                self._factorise(blocks)
         heap.release()  # the set-up's temporaries, before what comes next is allocated
         self.timings["factor_s"] = time.perf_counter() - t0
 
-    # --- rank-0 linear algebra -------------------------------------------------------------
-    def _assemble(self, name: str) -> sp.csr_matrix | None:
+    # --- the reduced blocks ----------------------------------------------------------------
+    def _assemble(self, name: str) -> RowBlock:
+        """This rank's rows of the FE matrix ``name``; a kept one is gathered on rank 0."""
         u, v, p, q = trial_test(self.spaces)
         forms = {
             "A": lambda: ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx,
@@ -264,11 +265,13 @@ class StokesSolver:
             "Ap": lambda: ufl.inner(ufl.grad(p), ufl.grad(q)) * ufl.dx,
         }
         Vs = scalar_space(self.spaces) if name in ("A", "M") else None
-        mat = self._by_component(name, Vs) if Vs is not None else \
-            assemble_scipy(forms[name](), self.comm)
-        if name in self.keep and mat is not None:
-            self.mat[name] = mat
-        return mat
+        rows = self._by_component(name, Vs) if Vs is not None else \
+            assemble_rows(forms[name](), self.comm)
+        if name in self.keep:
+            mat = rows.gather()
+            if mat is not None:
+                self.mat[name] = mat
+        return rows
 
     def _load_vectors(self) -> None:
         """The body force's load (f_p, v) (full velocity dofs) and the pressure weight
@@ -281,59 +284,66 @@ class StokesSolver:
         self.p_weight = assemble_load(q * dx, self.spaces.Q, self.comm)
         self.p_weight /= self.p_weight.sum()
 
-    def _by_component(self, name: str, Vs) -> sp.csr_matrix | None:
+    def _by_component(self, name: str, Vs) -> RowBlock:
         """The vector Laplacian or mass ("A", "M") as kron(S, I_2) of the scalar form S on the
         velocity element's scalar space Vs, whose numbering is the vector space's blocks
         (``scalar_space`` checks it): the assembly then holds a quarter of the entries (the
         blocked vector assembly stores the zero couplings of the components), the set-up's
         peak memory.  The values are the vector form's (it acts on each component alike).
-        Rank 0's; None elsewhere (collective)."""
+        This rank's rows (collective)."""
         us, vs = ufl.TrialFunction(Vs), ufl.TestFunction(Vs)
         form = ufl.inner(ufl.grad(us), ufl.grad(vs)) * ufl.dx if name == "A" else us * vs * ufl.dx
-        S = assemble_scipy(form, self.comm)
-        return None if S is None else sp.kron(S, sp.identity(2), format="csr")
+        S = assemble_rows(form, self.comm)
+        return RowBlock(sp.kron(S.csr, sp.identity(2), format="csr"), 2 * S.start, 2 * S.n,
+                        self.comm)
 
-    def _velocity_block(self, A: sp.csr_matrix | None, M: sp.csr_matrix | None
-                        ) -> sp.csr_matrix | None:
-        """K^T (mu A + c M) K, the wall values' load and K^T M (with a mass term only: M is
-        None without one); None off rank 0."""
-        if self.comm.rank != 0:
-            return None
+    def _velocity_block(self, A: RowBlock, M: RowBlock | None) -> sp.csr_matrix:
+        """This rank's share of K^T (mu A + c M) K; the wall values' load K^T (mu A + c M) g
+        and K^T M (with a mass term only: M is None without one) on the ranks that solve
+        (collective)."""
         prm, red = self.params, self.red
         # c_mass = 0: mu A alone (adding 0 M changes no value, only stores zeros); A scaled in
         # place unless a model keeps it (one copy fewer at the set-up's peak)
         if self.c_mass:
-            S_uu = prm.mu * A + self.c_mass * M
+            S_uu = prm.mu * A.csr + self.c_mass * M.csr
         elif "A" in self.keep:
-            S_uu = prm.mu * A
+            S_uu = prm.mu * A.csr
         else:
-            A.data *= prm.mu
-            S_uu = A
-        Kt = red.K_u.T.tocsr()
-        self.Kt = Kt
+            A.csr.data *= prm.mu
+            S_uu = A.csr
+        S_uu = RowBlock(S_uu, A.start, A.n, self.comm)
         if self.c_mass:
-            self.KtM = (Kt @ M).tocsr()
-        self.const_u = Kt @ (S_uu @ red.g)
-        return (Kt @ S_uu @ red.K_u).tocsr()
+            KtM = M.contribution(red.K_u)
+            self.KtM = to_owners(KtM, contiguous_parts(self.n_ur, self.comm.size), self.comm) \
+                if self.distributed else to_root(KtM, self.comm)
+        self.const_u = S_uu.vector_contribution(red.K_u, red.g)
+        return S_uu.contribution(red.K_u, red.K_u)
 
-    def _pressure_block(self, B: sp.csr_matrix | None
-                        ) -> tuple[sp.csr_matrix | None, sp.csr_matrix | None]:
-        """(B_r, B_full): the pinned and (fast solver only) unpinned reduced divergence."""
-        if self.comm.rank != 0:
-            return None, None
+    def _pressure_block(self, B: RowBlock) -> tuple[sp.csr_matrix, sp.csr_matrix | None]:
+        """This rank's shares of (B_r, B_full), the pinned and (fast solver only) unpinned
+        reduced divergence; the wall values' K_p^T B g (collective)."""
         red = self.red
-        B_r = (red.K_p.T @ B @ red.K_u).tocsr()
-        self.const_p = red.K_p.T @ (B @ red.g)
+        self.const_p = B.vector_contribution(red.K_p, red.g)
         B_full = None
         if self.params.solver == "fast":
-            B_full = (pressure_reduction(self.spaces, pin=False).T @ B @ red.K_u).tocsr()
-        return B_r, B_full
+            B_full = B.contribution(pressure_reduction(self.spaces, pin=False), red.K_u)
+        return B.contribution(red.K_p, red.K_u), B_full
 
+    def _on_root(self, blocks: dict) -> dict:
+        """The blocks on rank 0 (collective): the reduced ones summed there, Mp and Ap (full
+        pressure dofs, reduced by ``stokes_cg``) gathered; None elsewhere."""
+        out = {k: None if blocks[k] is None else to_root(blocks.pop(k), self.comm)
+               for k in ("A_r", "B_r", "B_full")}
+        for k in ("Mp", "Ap"):
+            if k in blocks:
+                out[k] = blocks.pop(k).gather()
+        return out
+
+    # --- rank-0 linear algebra -------------------------------------------------------------
     def _factorise(self, blocks: dict) -> None:
         """Factorise the reduced operator of ``blocks`` (A_r, B_r, B_full), which it empties:
         each block is dropped as soon as it is used."""
         A_r, B_r, B_full = blocks.pop("A_r"), blocks.pop("B_r"), blocks.pop("B_full")
-        self.n_ur, self.n_pr = A_r.shape[0], B_r.shape[0]
         S = None
         if self.params.solver not in ("fast", "iterative") or "S_r" in self.keep:
             S = saddle_matrix(A_r, B_r)
@@ -354,54 +364,77 @@ class StokesSolver:
             stencil = FastSaddle.stencil(A_r, B_full, g.nx, g.ny)
             del A_r, B_full
             heap.release()
-            self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny,
-                                   self.comm if self.distributed else None)
-        elif self.distributed:  # MUMPS over the ranks
-            self._distributed_mumps(S)
+            self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny)
         else:  # a PETSc copy of the operator only for the PETSc solvers
             self.S = petsc_matrix(S)
             self.x, self.b = self.S.createVecs()
             self.ksp = self._make_ksp()
 
-    def _share_rhs_data(self) -> None:
-        """Rank 0's vectors of the right-hand side and of ``unreduce`` on every rank (the
-        distributed solve: each rank forms them itself)."""
-        names = ("const_u", "const_p", "KtM")
-        data = self.comm.bcast({k: getattr(self, k, None) for k in names} if self.comm.rank == 0
-                               else None, root=0)
-        for k, val in data.items():
-            setattr(self, k, val)
-        if self.comm.rank:
-            self.Kt = self.red.K_u.T.tocsr()
+    # --- distributed linear algebra (every rank its rows) ----------------------------------
+    def _factorise_distributed(self, blocks: dict) -> None:
+        """The factors from the ranks' shares of the blocks, which it empties (collective):
+        the saddle point's rows summed at their owners (contiguous rows in rank order), then
+        its checked first block row (``fast``: every rank factorises its wavenumbers) or
+        MUMPS on the rows; ``iterative``: the CG's operators by rows (``_distributed_cg``)."""
+        if self.params.solver == "iterative":
+            self._distributed_cg(blocks)
+            return
+        fast = self.params.solver == "fast"
+        Bx = blocks.pop("B_full") if fast else blocks.pop("B_r")
+        C = sp.bmat([[blocks.pop("A_r"), Bx.T], [Bx, None]], format="csr")
+        blocks.clear()
+        del Bx
+        rows = to_owners(C, contiguous_parts(C.shape[0], self.comm.size), self.comm)
+        del C
+        if not fast:
+            self._distributed_mumps(rows)
+            return
+        g = self.spaces.grid
+        stencil = circulant_stencil(rows.csr, *FastSaddle.layout(g.nx, g.ny), g.nx // 2,
+                                    start=rows.start, comm=self.comm)
+        del rows
+        heap.release()
+        self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny, self.comm)
+
+    def _distributed_cg(self, blocks: dict) -> None:
+        """``iterative`` over the ranks: A_r, the pressure mass and the Neumann Laplacian by
+        rows, each checked block circulant and solved through its Fourier blocks split over
+        the ranks; B_r and B_r^T by rows for the products (fem_rbc.flow.iterative)."""
+        comm = self.comm
+
+        def parts(n: int) -> list[slice]:
+            return contiguous_parts(n, comm.size)
+
+        B_c = blocks.pop("B_r")
+        B, BT = to_owners(B_c, parts(self.n_pr), comm), to_owners(B_c.T, parts(self.n_ur), comm)
+        del B_c
+        Kp = pressure_reduction(self.spaces, pin=False)
+        A_r = to_owners(blocks.pop("A_r"), parts(self.n_ur), comm)
+        Mp, Ap = (to_owners(blocks.pop(k).contribution(Kp, Kp), parts(Kp.shape[1]), comm)
+                  for k in ("Mp", "Ap"))
+        g = self.spaces.grid
+        self.cg = distributed_cg(A_r, B, BT, Mp, Ap, self.params.mu, self.c_mass,
+                                 (g.nx, g.ny), comm, rtol=self.params.rtol)
 
     @property
     def _solves_here(self) -> bool:
         """This rank forms right-hand sides and solutions (rank 0, or all when distributed)."""
         return self.comm.rank == 0 or self.distributed
 
-    def _distributed_mumps(self, S: sp.csr_matrix | None) -> None:
-        """MUMPS on every rank (collective): rank 0's reduced operator S (None elsewhere) is
-        scattered in contiguous blocks of rows, PETSc's layout, and factorised in parallel;
+    def _distributed_mumps(self, rows: RowBlock) -> None:
+        """MUMPS on every rank (collective) on the ranks' rows of the reduced operator
+        (contiguous blocks in rank order, PETSc's layout), factorised in parallel;
         ``back_substitute`` sets each rank's rows of the right-hand side and gathers the
         solution on every rank."""
-        comm = self.comm
-        n = self.n_ur + self.n_pr
-        rows = contiguous_parts(n, comm.size)
-        parts = None
-        if comm.rank == 0:
-            S.sort_indices()
-            parts = []
-            for r in rows:
-                a, b = S.indptr[r.start], S.indptr[r.stop]
-                parts.append((S.indptr[r.start:r.stop + 1] - a, S.indices[a:b], S.data[a:b]))
-        indptr, indices, data = comm.scatter(parts, root=0)
-        m = len(indptr) - 1
+        m, n = rows.csr.shape[0], rows.n
+        csr = rows.csr
         self.S = PETSc.Mat().createAIJ(
-            size=((m, n), (m, n)), csr=(indptr.astype(PETSc.IntType),
-                                        indices.astype(PETSc.IntType), data), comm=comm)
+            size=((m, n), (m, n)), csr=(csr.indptr.astype(PETSc.IntType),
+                                        csr.indices.astype(PETSc.IntType), csr.data),
+            comm=self.comm)
         self.x, self.b = self.S.createVecs()
-        self._own = rows[comm.rank]
-        self.ksp = self._make_ksp(comm)
+        self._own = slice(rows.start, rows.stop)
+        self.ksp = self._make_ksp(self.comm)
 
     def _make_ksp(self, comm=PETSc.COMM_SELF) -> PETSc.KSP:
         ksp = PETSc.KSP().create(comm)

@@ -17,7 +17,13 @@ import scipy.sparse.linalg as spla
 from mpi4py import MPI
 
 from fem_rbc.analysis import theory
-from fem_rbc.flow.fast import CirculantBanded, _check_circulant, _first_block_row
+from fem_rbc.flow.fast import (
+    CirculantBanded,
+    Stencil,
+    _check_circulant,
+    _first_block_row,
+    circulant_stencil,
+)
 from fem_rbc.flow.stokes import StokesParams, StokesSolver, saddle_matrix
 from tests.conftest import cached_spaces
 
@@ -72,16 +78,15 @@ def test_circulant_refuses_a_matrix_that_is_not_shift_invariant():
 
 @pytest.mark.parametrize("where", ["first", "last", "missing"])
 def test_circulant_check_in_chunks(where):
-    """The check compares a few block rows at a time: a deviation in the first or the last
-    block row, or an entry that only the first block row has, is refused whatever the chunk
-    (here one block row per chunk), and the exact matrix passes."""
+    """The check compares a few rows at a time: a deviation in the first or the last block
+    row, or an entry that only the first block row has, is refused whatever the chunk (here
+    one row per chunk), and the exact matrix passes."""
     n_col, m = 5, 6
     S = _circulant(n_col, m, 2, seed=4)
     u = np.arange(n_col * m)
     local = u % m
-    perm = u.reshape(n_col, m)
-    s, a, b, v = _first_block_row(S, u // m, local, n_col)
-    _check_circulant(S, perm, u // m, local, s, a, b, v, 1e-11, chunk_entries=1)
+    st = Stencil(*_first_block_row(S, u // m, local, n_col))
+    _check_circulant(S, st, u // m, local, (n_col, m), 1e-11, chunk_entries=1)
     bad = S.tolil()
     if where == "missing":
         bad[4 * m + 1, 4 * m + 1] = 0.0
@@ -91,9 +96,38 @@ def test_circulant_check_in_chunks(where):
     bad = bad.tocsr()
     bad.eliminate_zeros()
     if where == "first":  # the reference itself moved: every other block row deviates
-        s, a, b, v = _first_block_row(bad, u // m, local, n_col)
+        st = Stencil(*_first_block_row(bad, u // m, local, n_col))
     with pytest.raises(ValueError, match="not invariant under the column shift"):
-        _check_circulant(bad, perm, u // m, local, s, a, b, v, 1e-11, chunk_entries=1)
+        _check_circulant(bad, st, u // m, local, (n_col, m), 1e-11, chunk_entries=1)
+
+
+@pytest.mark.parametrize("where", [None, "first", "last"])
+def test_circulant_stencil_from_rows_over_the_ranks(where):
+    """circulant_stencil on each rank's share of the rows (rows split unevenly, in an order
+    that is not the block order: keys descend in y) gives the whole matrix's stencil on every
+    rank, and a deviation in any rank's rows is refused on every rank."""
+    n_col, m = 6, 5
+    S = _circulant(n_col, m, 2, seed=3).tolil()
+    if where is not None:
+        row = 1 if where == "first" else n_col * m - 2
+        S[row, row] *= 1 + 1e-6
+    S = S.tocsr()
+    u = np.arange(n_col * m)
+    column, key = u // m, -(u % m)
+    cuts = np.r_[0, np.sort(np.random.default_rng(0).choice(np.arange(1, n_col * m),
+                                                           COMM.size - 1, replace=False)),
+                 n_col * m]
+    lo, hi = cuts[COMM.rank], cuts[COMM.rank + 1]
+    if where is not None:
+        with pytest.raises(ValueError, match="not invariant under the column shift"):
+            circulant_stencil(S[lo:hi], column, key, n_col, start=lo, comm=COMM)
+        return
+    st = circulant_stencil(S[lo:hi], column, key, n_col, start=lo, comm=COMM)
+    ref = circulant_stencil(S, column, key, n_col)
+    order = np.lexsort((st.b, st.a, st.s))
+    ref_order = np.lexsort((ref.b, ref.a, ref.s))
+    for name in "sabv":
+        assert np.array_equal(getattr(st, name)[order], getattr(ref, name)[ref_order])
 
 
 def test_saddle_matrix_is_bmat():
@@ -237,3 +271,30 @@ def test_marker_response_on_the_lattice(element, case):
     ref = W.T @ solver.lattice_velocity(solver.solve_load(solver.lattice_load(W @ F)))
     U = flow.marker_response(W, F)
     assert np.abs(U - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+@pytest.mark.skipif(COMM.size == 1, reason="the distributed solve needs several ranks")
+@pytest.mark.parametrize("solver", ["fast", "mumps", "iterative"])
+def test_distributed_set_up_gathers_no_matrix(solver, monkeypatch):
+    """With ``distribute`` no rank ever holds a whole FE or reduced matrix: each reduces its
+    own rows and the shares are summed at the owners of the reduced rows
+    (fem_rbc.flow.rows).  The gathers are made to fail; the set-up must not need them, and
+    the solve still equals the rank-0 solver's (made before the gathers fail)."""
+    import fem_rbc.flow.rows as rows
+    import fem_rbc.flow.stokes as stokes
+
+    sp_ = cached_spaces(10.0, 5.0, 16, "taylor_hood")
+    params = StokesParams(solver=solver, **CASES["unsteady"])
+    one = StokesSolver(sp_, params)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a matrix was gathered")
+
+    monkeypatch.setattr(rows.RowBlock, "gather", refuse)
+    monkeypatch.setattr(stokes, "to_root", refuse)
+    monkeypatch.setattr(stokes, "_to_scipy", refuse)
+    split = StokesSolver(sp_, params, distribute=True)
+    load = 1e-3 * np.random.default_rng(2).standard_normal(sp_.n_u)
+    u_prev = np.random.default_rng(3).standard_normal(sp_.n_u)
+    for a, b in zip(one.solve(load, u_prev), split.solve(load, u_prev)):
+        assert np.abs(a - b).max() <= 1e-9 * np.abs(a).max()

@@ -96,6 +96,45 @@ def test_iterative_back_substitution_of_any_right_hand_side(element):
     assert max(_rank0(diff)) <= 1e-9
 
 
+@pytest.mark.skipif(COMM.size == 1, reason="the distributed solve needs several ranks")
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_distributed_iterative_equals_serial(element, case):
+    """StokesSolver(distribute=True) with ``iterative``: the operators by rows, the Fourier
+    solves split over the ranks, B_r applied by rows (fem_rbc.flow.iterative.distributed_cg).
+    Every rank runs the same CG; its solution equals rank 0's serial CG to 1e-9 (the issue's
+    figure; measured 0 to 8e-15 on 2 and 3 ranks: the same iteration, the split solves'
+    round-off), with the same number of iterations, and is identical on every rank."""
+    sp_ = cached_spaces(10.0, 5.0, 16, element)
+    one = StokesSolver(sp_, StokesParams(solver="iterative", **CASES[case]))
+    split = StokesSolver(sp_, StokesParams(solver="iterative", **CASES[case]), distribute=True)
+    assert split.distributed and set(split.cg.factors.values()) == {"fft"}
+    rng = np.random.default_rng(7)
+    load = 1e-3 * rng.standard_normal(sp_.n_u)
+    u_prev = rng.standard_normal(sp_.n_u)
+    for a, b in zip(one.solve(load, u_prev), split.solve(load, u_prev)):
+        assert np.abs(a - b).max() <= 1e-9 * np.abs(a).max()
+        assert np.array_equal(b, COMM.bcast(b, root=0))
+    assert split.last_iterations == _rank0(lambda: one.last_iterations) > 0
+
+
+@pytest.mark.skipif(COMM.size == 1, reason="the distributed solve needs several ranks")
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_distributed_iteration_counts_are_the_serial_ones(element):
+    """The counts of the distributed CG at 16, 32, 64 points per 10 um (stationary) and at
+    dt = 1e-4 and 1e2 (32 points) are the serial CG's, whose independence of h and dt the
+    tests above measure: within 1 (the same iteration up to round-off at the stopping test)."""
+    runs = [(ppu, {}) for ppu in (16, 32, 64)] + \
+        [(32, {"alpha": 1, "dt": dt}) for dt in (1e-4, 1e2)]
+    for ppu, params in runs:
+        sp_ = cached_spaces(10.0, 5.0, ppu, element)
+        split = StokesSolver(sp_, StokesParams(mu=MU, solver="iterative", **params),
+                             distribute=True)
+        split.cg.solve(np.random.default_rng(0).standard_normal(split.n_ur), 0.0)
+        serial = _count(_solver(ppu, element, **params))
+        assert abs(split.cg.last_iterations - serial) <= 1, (ppu, params)
+
+
 def _count(solver, cahouet_chabard: bool = True) -> int:
     """CG iterations for a random velocity load (rhs_p = 0), p^0 = 0."""
     def run():
