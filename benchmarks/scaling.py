@@ -8,9 +8,9 @@ explicit Euler, and their growth with the number of cells.
    ``krylov`` also without its per-cell mobility cache (ib.krylov_cache false) and at 6.25 us.  Each
    scheme keeps its fastest block of steps, the blocks alternating between the schemes; the
    figure that matters is the wall time per simulated microsecond, and its ratio to explicit's.
-2. ``cells``: the same cells at 10 um spacing in channels of proportional length (1, 2, 4, 8, 16
-   cells: 10 ... 160 um), ``implicit`` and ``krylov`` at 3.125 us: seconds per step and per unit
-   wall strain, GMRES iterations, peak memory of the process so far.
+2. ``cells``: the same cells at 10 um spacing in channels of proportional length (1, 2, 4, 8, 16,
+   32 cells: 10 ... 320 um), ``implicit`` (up to 8) and ``krylov`` at 3.125 us, each in its own
+   process: seconds per step and per unit wall strain, GMRES iterations, peak memory.
 
 3. ``grid`` (``--grid-study``): the eight-cell scene with ``krylov`` at 32, 48 and 64 points per
    10 um, each in its own process: seconds per step and the process's peak memory.
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import sys
 from pathlib import Path
 
@@ -46,10 +45,6 @@ def scene(n_cells: int, scheme: str, dt_ms: float, ppu: int = 64) -> dict:
             "flow": {"model": "stokes", "drive": "poiseuille", "u_max_cm_s": 2.0},
             "ib": {"scheme": scheme}, "output": {"fields": False},
             "time": {"dt_ms": dt_ms, "end_time_ms": 1e3}, "cells": cells}
-
-
-def _maxrss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _blocks(steppers: dict, sizes: dict, rounds: int) -> dict:
@@ -99,21 +94,40 @@ def scene_costs(rounds: int) -> list[dict]:
     return out
 
 
+CELLS_CHILD = """
+import json, resource, sys
+sys.path.insert(0, {here!r})
+from scaling import scene, Stepper
+st = Stepper(scene({n}, {scheme!r}, {dt!r}))
+t = min(st.block({steps}) for _ in range({rounds}))
+row = {{"s_per_step": t, "markers": len(st.state.bodies.markers),
+       "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+       "parts": st.timer.per_step(st.steps)}}
+if {scheme!r} == "krylov":
+    row["gmres_iterations_per_step"] = st.coupling.total_iterations / st.steps
+print(json.dumps(row))
+"""
+
+
 def cell_costs(counts: tuple[int, ...], rounds: int) -> list[dict]:
+    """Each (cells, scheme) in its own process: its fastest block and its own peak memory
+    (``implicit`` up to 8 cells: its dense mobility grows with the square of the markers)."""
+    import subprocess
+
     out = []
     for n in counts:
-        schemes = ("implicit", "krylov") if n <= 8 else ("krylov",)
-        steppers = {k: Stepper(scene(n, k, DT_LARGE_MS)) for k in schemes}
-        best = _blocks(steppers, {"implicit": 2, "krylov": 3}, rounds)
-        for k, st in steppers.items():
-            row = {"bench": "cells", "scheme": k, "cells": n, "grid": f"{10 * n}x10/64",
-                   "markers": len(st.state.bodies.markers), "dt_us": DT_LARGE_MS * 1e3,
-                   "s_per_step": best[k],
-                   "s_per_unit_strain": best[k] / (DT_LARGE_MS * 1e3 * WALL_STRAIN_RATE),
-                   "maxrss_mb": _maxrss_mb(), "parts": st.timer.per_step(st.steps)}
-            if k == "krylov":
-                row["gmres_iterations_per_step"] = st.coupling.total_iterations / st.steps
-            out.append(row)
+        for k in ("implicit", "krylov") if n <= 8 else ("krylov",):
+            code = CELLS_CHILD.format(here=str(Path(__file__).resolve().parent), n=n,
+                                      scheme=k, dt=DT_LARGE_MS,
+                                      steps={"implicit": 2, "krylov": 3}[k], rounds=rounds)
+            r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                               check=True)
+            row = json.loads(r.stdout.strip().splitlines()[-1])
+            out.append({"bench": "cells", "scheme": k, "cells": n, "grid": f"{10 * n}x10/64",
+                        "dt_us": DT_LARGE_MS * 1e3, **row,
+                        "s_per_unit_strain": row["s_per_step"] / (DT_LARGE_MS * 1e3
+                                                                  * WALL_STRAIN_RATE),
+                        "memory": "own process"})
     return out
 
 
@@ -179,7 +193,7 @@ def grid_study(ppus=(32, 48, 64)) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--cells", type=int, nargs="*", default=[1, 2, 4, 8, 16])
+    ap.add_argument("--cells", type=int, nargs="*", default=[1, 2, 4, 8, 16, 32])
     ap.add_argument("--skip-scene", action="store_true")
     ap.add_argument("--dt-study", action="store_true", help="only the dt study (4.)")
     ap.add_argument("--grid-study", action="store_true", help="only the grid study (3.)")

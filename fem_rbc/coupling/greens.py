@@ -98,8 +98,11 @@ class GreensTable:
         a window, the x offsets up to ``span`` (``span_steps``): if it does not, tabulate it
         again over its rows and these, widened by an eighth of the channel (at least MARGIN
         rows) on each side, and over a window of span plus a half (collective: every rank asks
-        for the same).  True if it was tabulated again."""
+        for the same).  True if it was tabulated again.  Rows beyond the walls (a kernel
+        that reaches past y = 0 or H, where the velocity is prescribed) count as the wall rows:
+        the table never holds more."""
         j0, j1 = self.rows
+        j_lo, j_hi = max(j_lo, 0), min(j_hi, self.ny)
         rows_ok = j0 <= j_lo and j_hi <= j1
         window_ok = span is None or self.window is None or span <= self.window
         if rows_ok and window_ok:

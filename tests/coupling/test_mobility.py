@@ -98,6 +98,34 @@ def test_windowed_greens_table_is_the_full_one_where_it_applies():
     assert bound >= w  # per cell: half the stretched perimeter, whatever the cell's shape now
 
 
+def test_kernels_beyond_a_wall_need_no_new_table():
+    """A cell near a wall: its kernels' rows (kernel_rows, unclipped) reach past y = 0, where
+    the velocity is prescribed and the table holds the wall row already.  ``cover`` must not
+    tabulate again, neither the full table nor one of some rows from the wall up (it did, at
+    every step: 89 ms of a krylov step in the 8-cell scene at 32 points per 10 um), and a run
+    next to the wall keeps its first table."""
+    from fem_rbc.bodies import BodySet
+    from fem_rbc.bodies.membrane import SpringMembrane
+    from fem_rbc.coupling.greens import GreensTable, kernel_rows
+    from fem_rbc.guards import Guards
+    from fem_rbc.membrane import shapes
+
+    sp_ = cached_spaces(20.0, 20.0, 16, "taylor_hood")  # nx = ny = 32, h = 0.625
+    solver = StokesSolver(sp_, StokesParams(mu=1.2, u_bottom=-0.01, u_top=0.01))
+    cp = helpers.coupling(solver, dt=1.0, scheme="implicit")
+    g = sp_.grid
+    cell = shapes.place(shapes.reference_shape(0.7), (10.0, 5.0), 0.0)
+    cell[:, 1] += 1.0 - cell[:, 1].min()  # 1 um from the wall: its kernels reach past it
+    j_lo, j_hi = kernel_rows(cell[:, 1], g.h, 2.0)
+    assert j_lo < 0 < j_hi < g.ny
+    assert not cp.greens.cover(j_lo, j_hi) and cp.greens.rebuilds == 0
+    part = GreensTable(cp.flow, rows=(0, j_hi + 2))
+    assert not part.cover(j_lo, j_hi) and part.rebuilds == 0
+    bodies = BodySet((SpringMembrane(cell[None], shapes.reference_params(0.7)),))
+    helpers.run(cp, bodies, 3, Guards(wall_gap=0.3))
+    assert cp.greens.rebuilds == 0
+
+
 def test_cached_mobility_is_the_gathered_one_and_reuses_its_block():
     """MobilityCache: a cell that drifts in x across the periodic seam while it deforms (a
     slow rotation and stretch) keeps the table block gathered at its first step (the anchor
