@@ -48,8 +48,9 @@ from mpi4py import MPI
 from fem_rbc.flow.advection import substeps
 from fem_rbc.flow.constraints import Reduction
 from fem_rbc.flow.fields import assemble_load, to_function
+from fem_rbc.flow.rows import assemble_rows
 from fem_rbc.flow.spaces import FlowSpaces
-from fem_rbc.flow.stokes import ComponentCholesky, assemble_scipy
+from fem_rbc.flow.stokes import ComponentCholesky, split_velocity_solver
 
 #: measured stability edge of tau |U|/h, worst flow direction (see the module docstring)
 STABILITY_EDGE = 0.366
@@ -59,10 +60,12 @@ class ConsistentAdvection:
     """Wave-like advection (2.44)-(2.46) of a Taylor-Hood velocity with the consistent P2 mass.
 
     ``spaces``/``red``: the flow model's spaces and velocity reduction; ``cfl``: the c of
-    tau |U|/h <= c (stability edge :data:`STABILITY_EDGE`)."""
+    tau |U|/h <= c (stability edge :data:`STABILITY_EDGE`).  ``distribute`` (several ranks):
+    the reduced mass is held by rows and solved through its Fourier blocks split over the
+    ranks (fem_rbc.flow.stokes.split_velocity_solver), else factorised on rank 0."""
 
     def __init__(self, spaces: FlowSpaces, red: Reduction, cfl: float,
-                 comm: MPI.Comm = MPI.COMM_WORLD):
+                 comm: MPI.Comm = MPI.COMM_WORLD, distribute: bool = False):
         V = spaces.V
         self.spaces, self.red, self.cfl, self.comm = spaces, red, cfl, comm
         self.U = dolfinx.fem.Function(V)
@@ -78,7 +81,12 @@ class ConsistentAdvection:
         self.counts = np.asarray(self.Kt @ np.ones(red.K_u.shape[0]))
         self.last_q = 0
         u = ufl.TrialFunction(V)
-        mass = assemble_scipy(ufl.inner(u, v) * ufl.dx, comm)
+        mass = assemble_rows(ufl.inner(u, v) * ufl.dx, comm)
+        self.split = distribute and comm.size > 1
+        if self.split:
+            self.mass = split_velocity_solver(mass.contribution(red.K_u, red.K_u), spaces, comm)
+            return
+        mass = mass.gather()
         if comm.rank == 0:  # M = diag(M_s, M_s) in the unknowns' order 2 r + c
             self.mass = ComponentCholesky((self.Kt @ mass @ red.K_u).tocsr())
 
@@ -95,13 +103,14 @@ class ConsistentAdvection:
         return self.red.K_u @ phi_r + self.red.g
 
     def _m_inv(self, form, phi_r: np.ndarray) -> np.ndarray:
-        """M^-1 of a linear form's reduced vector at phi = phi_r (rank 0 solves, all receive)."""
+        """M^-1 of a linear form's reduced vector at phi = phi_r (rank 0 solves, all receive;
+        split: all solve)."""
         to_function(self._full(phi_r), self.spaces.V, self.phi)
         load = assemble_load(form, self.spaces.V, self.comm)
         out = np.empty_like(phi_r)
-        if self.comm.rank == 0:
+        if self.comm.rank == 0 or self.split:
             out[:] = self.mass.solve(self.Kt @ load)
-        if self.comm.size > 1:
+        if self.comm.size > 1 and not self.split:
             self.comm.Bcast(out, root=0)
         return out
 

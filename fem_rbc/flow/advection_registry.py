@@ -9,7 +9,8 @@
   (2); it is refused (ValueError; the case file's check says the same as a ConfigError).
 
 Each builder takes the model's spaces, its velocity reduction, the lattice scheme's c of
-tau |U|/h <= c (flow.advection_cfl) and the communicator.
+tau |U|/h <= c (flow.advection_cfl), the communicator and ``distribute`` (the model's solves are
+split over the ranks: so is the consistent mass's).
 ``consistent`` runs at the same fraction of its own stability edge: c = CONSISTENT_CFL_RATIO c.
 """
 
@@ -29,18 +30,20 @@ from fem_rbc.flow.spaces import FlowSpaces
 CONSISTENT_CFL_RATIO = 0.5
 
 
-def lattice(spaces: FlowSpaces, red: Reduction, cfl: float, comm: MPI.Comm) -> WaveAdvection:
-    """Wave-like advection on the P1 space of T_h with the trapezoidal mass."""
+def lattice(spaces: FlowSpaces, red: Reduction, cfl: float, comm: MPI.Comm,
+            distribute: bool = False) -> WaveAdvection:
+    """Wave-like advection on the P1 space of T_h with the trapezoidal mass (no matrix: the
+    same on every rank)."""
     return WaveAdvection(spaces.grid, spaces.diagonal, red, cfl)
 
 
-def consistent(spaces: FlowSpaces, red: Reduction, cfl: float, comm: MPI.Comm
-               ) -> ConsistentAdvection:
+def consistent(spaces: FlowSpaces, red: Reduction, cfl: float, comm: MPI.Comm,
+               distribute: bool = False) -> ConsistentAdvection:
     """Wave-like advection in Taylor-Hood's P2 space with the consistent mass."""
     if spaces.element != "taylor_hood":
         raise ValueError(f"flow.advection: consistent needs flow.element taylor_hood, got "
                          f"{spaces.element}; expected flow.advection lattice")
-    return ConsistentAdvection(spaces, red, CONSISTENT_CFL_RATIO * cfl, comm)
+    return ConsistentAdvection(spaces, red, CONSISTENT_CFL_RATIO * cfl, comm, distribute)
 
 
 ADVECTION: dict[str, Callable[..., WaveAdvection | ConsistentAdvection]] = {
@@ -50,8 +53,8 @@ ADVECTION: dict[str, Callable[..., WaveAdvection | ConsistentAdvection]] = {
 
 
 def build_advection(name: str, spaces: FlowSpaces, red: Reduction, cfl: float,
-                    comm: MPI.Comm = MPI.COMM_WORLD):
+                    comm: MPI.Comm = MPI.COMM_WORLD, distribute: bool = False):
     """The advection scheme registered as ``name`` (ValueError naming the allowed ones)."""
     if name not in ADVECTION:
         raise ValueError(f"flow.advection must be one of {tuple(ADVECTION)}, got {name!r}")
-    return ADVECTION[name](spaces, red, cfl, comm)
+    return ADVECTION[name](spaces, red, cfl, comm, distribute)

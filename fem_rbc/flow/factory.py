@@ -56,7 +56,8 @@ def navier_stokes_model(cfg, ph, grid, comm: MPI.Comm, timer: Timer) -> LieNavie
         return LIE_SCHEMES[cfg.fluid.viscosity_scheme](
             spaces, params, _contrast(cfg, ph, grid), timer, cfg.flow.advection_cfl, u0, comm,
             **kw)
-    return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl, u0, comm, **kw)
+    return LieNavierStokes(spaces, params, timer, cfg.flow.advection_cfl, u0, comm,
+                           distribute=True, **kw)
 
 
 FLOW_MODELS: dict[str, Callable[..., FlowModel]] = {

@@ -9,7 +9,8 @@
 The projection is the saddle-point problem of scheme 2.40 with mu = 0 (velocity mass matrix and
 divergence), the diffusion a vector Helmholtz problem; both have constant coefficients, so both
 are assembled and factorised once on the constraint-reduced unknowns of fem_rbc.flow.constraints
-(MUMPS LDL^T for the projection; PETSc's Cholesky of one component block for the diffusion).
+(the flow solver for the projection; PETSc's Cholesky of one component block for the diffusion,
+or its Fourier blocks split over the ranks).
 A parallel flow (Poiseuille, Couette start-up) is divergence-free and not advected, so the
 splitting then equals non-stationary Stokes (eq. 2.40, alpha = 1).
 """
@@ -22,9 +23,16 @@ import numpy as np
 from mpi4py import MPI
 
 from fem_rbc.flow.advection_registry import build_advection
+from fem_rbc.flow.fast import contiguous_parts
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
+from fem_rbc.flow.rows import RowBlock, to_owners
 from fem_rbc.flow.spaces import FlowSpaces
-from fem_rbc.flow.stokes import ComponentCholesky, StokesParams, StokesSolver
+from fem_rbc.flow.stokes import (
+    ComponentCholesky,
+    StokesParams,
+    StokesSolver,
+    split_velocity_solver,
+)
 from fem_rbc.timing import Timer
 
 
@@ -33,43 +41,71 @@ class Diffusion:
 
     With constant mu and the Laplacian form of the viscous term the operator acts on each
     velocity component alone, so it is factorised once as one scalar block
-    (fem_rbc.flow.stokes.ComponentCholesky)."""
+    (fem_rbc.flow.stokes.ComponentCholesky) on rank 0.  With a distributed ``base`` it is
+    built from every rank's rows of A, M and B (``base.rows``: never gathered) and solved
+    through its Fourier blocks split over the ranks (fem_rbc.flow.stokes.
+    split_velocity_solver); every rank then forms the right-hand side and holds the
+    solution."""
 
     def __init__(self, base: StokesSolver, params: StokesParams):
         self.base, self.comm = base, base.comm
-        if self.comm.rank != 0:
-            return
-        m, red = base.mat, base.red
+        self.distributed = base.distributed
         self.c = params.rho / params.dt
+        self.fb = np.zeros(base.spaces.n_u)
+        self.fb[0::2], self.fb[1::2] = params.body_force
+        if self.distributed:
+            self._by_rows(params)
+        elif self.comm.rank == 0:
+            self._on_rank0(params)
+
+    def _on_rank0(self, params: StokesParams) -> None:
+        base = self.base
+        m, red = base.mat, base.red
         S = params.mu * m["A"] + self.c * m["M"]
         Kt = base.Kt
         self.cKtM = (self.c * (Kt @ m["M"])).tocsr()
-        fb = np.zeros(base.spaces.n_u)
-        fb[0::2], fb[1::2] = params.body_force
-        self.fixed = Kt @ (m["M"] @ fb) - Kt @ (S @ red.g)  # body force and wall values
+        self.fixed = Kt @ (m["M"] @ self.fb) - Kt @ (S @ red.g)  # body force and wall values
         self.KtBt = (Kt @ m["B"].T).tocsr()  # -int p div v: the pressure's load is -Bt p
         self.helmholtz_r = (Kt @ S @ red.K_u).tocsr()  # reduced (a variable mu adds to it)
         self.helmholtz = ComponentCholesky(self.helmholtz_r)
 
+    def _by_rows(self, params: StokesParams) -> None:
+        """The same operators from this rank's rows (collective); K^T M and K^T B^T held by
+        rows, their products gathered."""
+        base, comm = self.base, self.comm
+        A, M, B = (base.rows[k] for k in ("A", "M", "B"))
+        K_u, g = base.red.K_u, base.red.g
+        S = RowBlock(params.mu * A.csr + self.c * M.csr, A.start, A.n, comm)
+        parts = contiguous_parts(base.n_ur, comm.size)
+        self.cKtM = to_owners(self.c * M.contribution(K_u), parts, comm)
+        self.fixed = M.vector_contribution(K_u, self.fb) - S.vector_contribution(K_u, g)
+        self.KtBt = to_owners(B.transpose_contribution(K_u), parts, comm)
+        self.helmholtz = split_velocity_solver(S.contribution(K_u, K_u), base.spaces, comm)
+
+    @property
+    def _forms_rhs(self) -> bool:
+        return self.distributed or self.comm.rank == 0
+
     def _solve(self, rhs_r: np.ndarray, g: np.ndarray | float) -> np.ndarray:
-        """K x + g for the factorised reduced Helmholtz operator, broadcast from rank 0."""
+        """K x + g for the factorised reduced Helmholtz operator (rank 0's, broadcast, or
+        distributed: every rank's)."""
         u = np.empty(self.base.spaces.n_u)
-        if self.comm.rank == 0:
+        if self._forms_rhs:
             u[:] = self.base.red.K_u @ self.helmholtz.solve(rhs_r) + g
-        if self.comm.size > 1:
+        if self.comm.size > 1 and not self.distributed:
             self.comm.Bcast(u, root=0)
         return u
 
     def solve_load(self, load: np.ndarray) -> np.ndarray:
         """The velocity of a load alone (u* = 0, walls at rest, no body force)."""
-        return self._solve(self.base.Kt @ load if self.comm.rank == 0 else None, 0.0)
+        return self._solve(self.base.Kt @ load if self._forms_rhs else None, 0.0)
 
     def solve(self, u_star: np.ndarray, load: np.ndarray | None,
               p: np.ndarray | None = None) -> np.ndarray:
         """u^{n+1} from u* = u^{n+2/6}; ``p``: a known pressure whose gradient joins the
         right-hand side (the incremental variant)."""
         rhs = None
-        if self.comm.rank == 0:
+        if self._forms_rhs:
             rhs = self.cKtM @ u_star + self.fixed
             if load is not None:
                 rhs += self.base.Kt @ load
@@ -86,22 +122,29 @@ class LieNavierStokes:
     last pressure and the projection (2.29) computes its increment (incremental pressure
     correction); the dissertation's scheme is ``False``.  The non-incremental splitting has an
     O(dt) steady-state error with wall layers of width sqrt(nu dt); the incremental one keeps
-    the steady states of the unsplit equations."""
+    the steady states of the unsplit equations.  ``distribute``: on several ranks the
+    projection, the diffusion and the consistent advection's mass are held by rows and solved
+    split over the ranks (fem_rbc.flow.stokes; every rank holds the solution), for the
+    solvers that distribute (fast, mumps, iterative); else rank 0 solves (the viscosity
+    contrast's models, whose algebra around the solve is rank 0's)."""
 
     status_name = "advection_substeps"  # status(): the advection sub-steps Q
 
     def __init__(self, spaces: FlowSpaces, params: StokesParams, timer: Timer, cfl: float,
                  u0: np.ndarray | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
-                 incremental: bool = False, advection: str = "lattice"):
+                 incremental: bool = False, advection: str = "lattice", distribute: bool = False):
         self.spaces, self.params, self.timer, self.u0 = spaces, params, timer, u0
         self.incremental = incremental
         self.dt = params.dt
         self.traits = FlowTraits(stationary=False, linear=False)
         proj = dataclasses.replace(params, mu=0.0, alpha=1, body_force=(0.0, 0.0))
         # the diffusion step (and a contrast's lag) assembles its operator from A, M and B
-        self.projection = StokesSolver(spaces, proj, comm, keep=("A", "M", "B"))
+        self.projection = StokesSolver(spaces, proj, comm, keep=("A", "M", "B"),
+                                       distribute=distribute)
         self.diffusion = Diffusion(self.projection, params)
-        self.advection = build_advection(advection, spaces, self.projection.red, cfl, comm)
+        self.projection.rows.clear()  # a distributed diffusion's rows: used
+        self.advection = build_advection(advection, spaces, self.projection.red, cfl, comm,
+                                         distribute=self.projection.distributed)
         self.q_total = self.q_max = self.steps = 0
         self._last: tuple | None = None
 

@@ -55,6 +55,14 @@ class RowBlock:
         out = left @ self.csr
         return (out if K_right is None else out @ K_right).tocsr()
 
+    def transpose_contribution(self, K_left: sp.spmatrix) -> sp.csr_matrix:
+        """This rank's rows' share of K_left^T A^T: A^T's columns are A's rows, this rank's
+        columns start .. stop of the (csr.shape[1], n) transpose."""
+        At = sp.csr_matrix(self.csr.T)
+        At = sp.csr_matrix((At.data, At.indices + self.start, At.indptr),
+                           shape=(At.shape[0], self.n))
+        return (sp.csr_matrix(K_left).T @ At).tocsr()
+
     def vector_contribution(self, K_left: sp.spmatrix, x: np.ndarray) -> np.ndarray:
         """K_left^T (A x), summed over the ranks (collective; every rank gets it)."""
         out = np.ascontiguousarray(sp.csr_matrix(K_left)[self.start:self.stop].T @ (self.csr @ x))

@@ -12,13 +12,14 @@ sparse mat-vecs and one back-substitution; no FE assembly.
 
 Parallel runs (mpirun) assemble the forms distributed over the ranks; each rank reduces its own
 rows (fem_rbc.flow.rows: K^T A K is a sum over the rows of A) and the shares are summed by rows.
-With ``distribute`` (the plain Stokes models) no rank holds a whole matrix: ``fast`` checks the
+With ``distribute`` (the plain Stokes models and the Lie splitting's projection) no rank holds a
+whole matrix: ``fast`` checks the
 saddle point's rows for shift invariance on every rank and splits its Fourier blocks over the
 ranks (fem_rbc.flow.fast), ``mumps`` factorises the rows in parallel, ``iterative`` runs the
 same CG on every rank with its operators by rows (fem_rbc.flow.iterative.distributed_cg); every
 rank forms the right-hand sides and holds the solution.  Otherwise the shares are summed on
-rank 0, which factorises and solves, and the solution is broadcast (the Lie splitting and the
-viscosity-contrast models, whose own algebra around the solve is rank 0's).  The iterative
+rank 0, which factorises and solves, and the solution is broadcast (the viscosity-contrast
+models, whose own algebra around the solve is rank 0's).  The iterative
 alternatives are ``iterative`` (the dissertation's §2.6.2: CG on the pressure with Cahouet-Chabard
 preconditioning, eqs. 2.55-2.73, fem_rbc.flow.iterative; stationary and non-stationary) and
 ``fieldsplit`` (Schur-complement preconditioned FGMRES, stationary only).
@@ -39,7 +40,13 @@ from petsc4py import PETSc
 
 from fem_rbc import heap
 from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduction
-from fem_rbc.flow.fast import FastSaddle, circulant_stencil, contiguous_parts
+from fem_rbc.flow.fast import (
+    CirculantBanded,
+    FastSaddle,
+    circulant_stencil,
+    contiguous_parts,
+    velocity_layout,
+)
 from fem_rbc.flow.fields import assemble_load
 from fem_rbc.flow.iterative import distributed_cg, stokes_cg
 from fem_rbc.flow.model import FlowState, FlowTraits, Forcing
@@ -174,6 +181,21 @@ class ComponentCholesky:
         return x_r
 
 
+def split_velocity_solver(C: sp.spmatrix, spaces: FlowSpaces, comm: MPI.Comm
+                          ) -> CirculantBanded:
+    """A reduced velocity operator (n_ur x n_ur, interleaved components) from the ranks' shares
+    C, solved through its Fourier blocks split over the ranks (fem_rbc.flow.fast; ``solve`` is
+    collective, the solution on every rank).  No rank holds the matrix: its rows are summed at
+    their owners and its first block row is checked on every rank's rows (a ValueError on
+    every rank if the operator is not block circulant)."""
+    g = spaces.grid
+    rows = to_owners(C, contiguous_parts(C.shape[0], comm.size), comm)
+    column, key = velocity_layout(g.nx, g.ny)
+    stencil = circulant_stencil(rows.csr, column, key, g.nx // 2, start=rows.start, comm=comm)
+    del rows
+    return CirculantBanded(stencil, column, key, g.nx // 2, comm=comm)
+
+
 class StokesSolver:
     """Factorised generalised Stokes operator of scheme 2.40 on a periodic channel.
 
@@ -187,8 +209,10 @@ class StokesSolver:
                  keep: Collection[str] = (), distribute: bool = False):
         """``keep``: what the solver holds after set-up besides its factors, for the models that
         use it (rank 0): any of the FE matrices "A" (vector Laplacian), "M" (velocity mass),
-        "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs); "S_r", the reduced
-        saddle-point operator (scipy); "cg_inputs", the blocks (A_r, B_r, Mp, Ap) that
+        "B" (-div), "Mp" (pressure mass) in ``mat`` (full dofs; a distributed solver holds
+        them by rows instead, each rank its own in ``rows``, fem_rbc.flow.rows.RowBlock);
+        "S_r", the reduced saddle-point operator (scipy); "cg_inputs", the blocks (A_r, B_r,
+        Mp, Ap) that
         ``iterative``'s CG was built from, for variants of it in tests and benchmarks.  By
         default none is held (``mat`` is empty, ``S_r`` None): at the §3.1 case they would be
         115 MB, the fast solver's factors 68 MB.
@@ -199,8 +223,8 @@ class StokesSolver:
         solving its own wavenumbers; ``solve``, ``solve_load`` and ``back_substitute`` are then
         collective and every rank forms the right-hand side and the full solution itself (one
         allgather per solve instead of rank 0's solve and a broadcast).  The models that do
-        their own rank-0 algebra around ``back_substitute`` (the Lie splitting, the viscosity
-        contrast) keep the default."""
+        their own rank-0 algebra around ``back_substitute`` (the viscosity contrast) keep the
+        default."""
         if params.solver not in SOLVERS:
             raise ValueError(f"flow.solver must be one of {SOLVERS}, got {params.solver!r}")
         if params.solver == "fieldsplit" and params.alpha != 0:
@@ -224,6 +248,8 @@ class StokesSolver:
         self.n_ur, self.n_pr = self.red.K_u.shape[1], self.red.K_p.shape[1]
         self.Kt = self.red.K_u.T.tocsr()
         self.mat: dict[str, sp.csr_matrix] = {}
+        #: the kept FE matrices of a distributed solver: this rank's rows
+        self.rows: dict[str, RowBlock] = {}
         self.ksp = self.fast = self.cg = self.S_r = self.KtM = None
         self.c_mass = params.alpha * params.rho / params.dt
         # one form at a time, each reduced and dropped before the next (the set-up's peak
@@ -267,7 +293,9 @@ class StokesSolver:
         Vs = scalar_space(self.spaces) if name in ("A", "M") else None
         rows = self._by_component(name, Vs) if Vs is not None else \
             assemble_rows(forms[name](), self.comm)
-        if name in self.keep:
+        if name in self.keep and self.distributed:  # by rows, never gathered
+            self.rows[name] = rows
+        elif name in self.keep:
             mat = rows.gather()
             if mat is not None:
                 self.mat[name] = mat

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from fem_rbc import units
 from fem_rbc.coupling import FlowOnly
@@ -24,6 +25,7 @@ from fem_rbc.simulation import SimState, Simulation
 from fem_rbc.timing import Timer
 from tests.conftest import cached_spaces
 
+COMM = MPI.COMM_WORLD
 L, H, MU = 10.0, 5.0, 1.2
 ELEMENTS = ["taylor_hood", "p1_iso_p2"]
 # Taylor-Hood's discrete start-up is not exactly parallel: the P2 solution on the diagonal mesh
@@ -221,3 +223,44 @@ def test_incremental_splitting_halves_the_error(element):
     lie = _manufactured_error(element, 32, 0.1, 1.0, incremental=False)
     inc = _manufactured_error(element, 32, 0.1, 1.0, incremental=True)
     assert inc < 0.7 * lie, (inc, lie)
+
+
+@pytest.mark.parametrize("incremental", [False, True])
+@pytest.mark.parametrize(("element", "advection"), [("taylor_hood", "lattice"),
+                                                    ("taylor_hood", "consistent"),
+                                                    ("p1_iso_p2", "lattice")])
+def test_distributed_lie_splitting_equals_rank_zero(element, advection, incremental,
+                                                    monkeypatch):
+    """LieNavierStokes(distribute=True): the projection, the diffusion (2.31) and the consistent
+    advection's mass held by rows and solved split over the ranks, no matrix gathered (the
+    gathers are made to fail); 5 steps from a velocity that is neither parallel nor
+    divergence-free (so projection and advection act), with walls and a body force, and the
+    response of a load, equal rank 0's solves to 1e-11 (round-off of other factorisations of
+    the same operators: the diffusion's Fourier blocks against its sparse Cholesky).  On one
+    rank the two are one path."""
+    import fem_rbc.flow.rows as rows
+    import fem_rbc.flow.stokes as stokes
+
+    sp_ = cached_spaces(L, H, 16, element)
+    prm = StokesParams(mu=MU, rho=1.0, alpha=1, dt=0.5, u_top=0.01,
+                       body_force=(units.poiseuille_body_force(0.02, H, MU), 0.0))
+    rng = np.random.default_rng(4)
+    u0 = 1e-2 * rng.standard_normal(sp_.n_u)
+    load = 1e-4 * rng.standard_normal(sp_.n_u)
+    kw = {"incremental": incremental, "advection": advection}
+    one = LieNavierStokes(sp_, prm, Timer(), 0.5, u0, **kw)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a matrix was gathered")
+
+    if COMM.size > 1:
+        monkeypatch.setattr(rows.RowBlock, "gather", refuse)
+        monkeypatch.setattr(stokes, "to_root", refuse)
+    split = LieNavierStokes(sp_, prm, Timer(), 0.5, u0, distribute=True, **kw)
+    assert split.projection.distributed == (COMM.size > 1)
+    a, b = one.initial_state(None), split.initial_state(None)
+    for _ in range(5):
+        a, b = one.step(a, None), split.step(b, None)
+    for x, y in ((a.u, b.u), (a.p, b.p), (one.response(load), split.response(load))):
+        assert np.abs(x - y).max() <= 1e-11 * np.abs(x).max()
+    assert np.abs(a.u - u0).max() > 1e-3 * np.abs(u0).max()  # the flow changed
