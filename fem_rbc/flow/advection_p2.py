@@ -48,7 +48,7 @@ from mpi4py import MPI
 from fem_rbc.flow.advection import substeps
 from fem_rbc.flow.constraints import Reduction
 from fem_rbc.flow.fields import assemble_load, to_function
-from fem_rbc.flow.rows import assemble_rows
+from fem_rbc.flow.rows import assemble_rows, to_root
 from fem_rbc.flow.spaces import FlowSpaces
 from fem_rbc.flow.stokes import ComponentCholesky, split_velocity_solver
 
@@ -81,14 +81,16 @@ class ConsistentAdvection:
         self.counts = np.asarray(self.Kt @ np.ones(red.K_u.shape[0]))
         self.last_q = 0
         u = ufl.TrialFunction(V)
-        mass = assemble_rows(ufl.inner(u, v) * ufl.dx, comm)
+        # the reduced mass K^T M K, this rank's share; M = diag(M_s, M_s) in the unknowns'
+        # order 2 r + c
+        M_r = assemble_rows(ufl.inner(u, v) * ufl.dx, comm).contribution(red.K_u, red.K_u)
         self.split = distribute and comm.size > 1
         if self.split:
-            self.mass = split_velocity_solver(mass.contribution(red.K_u, red.K_u), spaces, comm)
+            self.mass = split_velocity_solver(M_r, spaces, comm)
             return
-        mass = mass.gather()
-        if comm.rank == 0:  # M = diag(M_s, M_s) in the unknowns' order 2 r + c
-            self.mass = ComponentCholesky((self.Kt @ mass @ red.K_u).tocsr())
+        M_r = to_root(M_r, comm)
+        if comm.rank == 0:
+            self.mass = ComponentCholesky(M_r)
 
     def substeps(self, U: np.ndarray, dt: float) -> int:
         """Q of (2.46) for a full velocity vector U."""

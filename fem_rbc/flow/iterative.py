@@ -48,7 +48,7 @@ velocity solve, 0.9 against 3.2 ms for the preconditioner); an operator that is 
 (fem_rbc.flow.stokes.ComponentCholesky), LU factors of Mp and the pinned Ap.
 
 On several ranks (``distributed_cg``) the operators are held by rows (fem_rbc.flow.rows): A_r,
-Mp and Ap give their checked first block rows (fem_rbc.flow.fast.circulant_stencil) and are
+Mp and Ap give their checked first block rows (fem_rbc.flow.rows.RowBlock.stencil) and are
 solved through Fourier blocks split over the ranks; B_r and B_r^T are applied by rows, each
 rank its rows, the products gathered.  Every rank then holds the same vectors and runs the same
 iteration: the serial one's arithmetic up to the round-off of the split solves.
@@ -64,7 +64,6 @@ from fem_rbc.flow.constraints import pressure_reduction
 from fem_rbc.flow.fast import (
     CirculantBanded,
     Stencil,
-    circulant_stencil,
     pressure_layout,
     velocity_layout,
 )
@@ -215,11 +214,7 @@ def distributed_cg(A_r, B_r, BT_r, Mp, Ap, mu: float, c_mass: float, layout: tup
     give their first block rows, checked for shift invariance over every rank's rows (a
     ValueError on every rank if one is not), B_r and B_r^T stay by rows."""
     nx, ny = layout
-
-    def stencil(rows, column_key) -> Stencil:
-        return circulant_stencil(rows.csr, *column_key, nx // 2, start=rows.start, comm=comm)
-
     p_layout = pressure_layout(nx // 2, ny // 2)
-    return CahouetChabardCG(stencil(A_r, velocity_layout(nx, ny)), B_r, stencil(Mp, p_layout),
-                            stencil(Ap, p_layout), mu, c_mass, layout=layout, comm=comm,
-                            BT_r=BT_r, **kw)
+    return CahouetChabardCG(A_r.stencil(*velocity_layout(nx, ny), nx // 2), B_r,
+                            Mp.stencil(*p_layout, nx // 2), Ap.stencil(*p_layout, nx // 2),
+                            mu, c_mass, layout=layout, comm=comm, BT_r=BT_r, **kw)

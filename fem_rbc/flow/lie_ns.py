@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import scipy.sparse as sp
 from mpi4py import MPI
 
 from fem_rbc.flow.advection_registry import build_advection
@@ -51,36 +52,35 @@ class Diffusion:
         self.base, self.comm = base, base.comm
         self.distributed = base.distributed
         self.c = params.rho / params.dt
-        self.fb = np.zeros(base.spaces.n_u)
-        self.fb[0::2], self.fb[1::2] = params.body_force
+        if self.distributed:  # every rank's rows
+            rows, comm = [base.rows[k] for k in ("A", "M", "B")], self.comm
+        elif self.comm.rank == 0:  # rank 0's whole matrices, as the rows of one rank
+            rows = [RowBlock(base.mat[k], 0, base.mat[k].shape[0], MPI.COMM_SELF)
+                    for k in ("A", "M", "B")]
+            comm = MPI.COMM_SELF
+        else:
+            return
+        S_r = self._reduce(*rows, params, comm)
         if self.distributed:
-            self._by_rows(params)
-        elif self.comm.rank == 0:
-            self._on_rank0(params)
+            self.helmholtz = split_velocity_solver(S_r, base.spaces, comm)
+        else:
+            self.helmholtz_r = S_r  # reduced (a variable mu adds to it)
+            self.helmholtz = ComponentCholesky(S_r)
 
-    def _on_rank0(self, params: StokesParams) -> None:
-        base = self.base
-        m, red = base.mat, base.red
-        S = params.mu * m["A"] + self.c * m["M"]
-        Kt = base.Kt
-        self.cKtM = (self.c * (Kt @ m["M"])).tocsr()
-        self.fixed = Kt @ (m["M"] @ self.fb) - Kt @ (S @ red.g)  # body force and wall values
-        self.KtBt = (Kt @ m["B"].T).tocsr()  # -int p div v: the pressure's load is -Bt p
-        self.helmholtz_r = (Kt @ S @ red.K_u).tocsr()  # reduced (a variable mu adds to it)
-        self.helmholtz = ComponentCholesky(self.helmholtz_r)
-
-    def _by_rows(self, params: StokesParams) -> None:
-        """The same operators from this rank's rows (collective); K^T M and K^T B^T held by
-        rows, their products gathered."""
-        base, comm = self.base, self.comm
-        A, M, B = (base.rows[k] for k in ("A", "M", "B"))
-        K_u, g = base.red.K_u, base.red.g
+    def _reduce(self, A: RowBlock, M: RowBlock, B: RowBlock, params: StokesParams, comm
+                ) -> sp.csr_matrix:
+        """The reduced operators from these rows (collective over ``comm``): K^T M and
+        K^T B^T held by rows (their products gathered), the body force's and the wall
+        values' load; returns this rank's share of the reduced Helmholtz operator."""
+        K_u, g = self.base.red.K_u, self.base.red.g
+        fb = np.zeros(self.base.spaces.n_u)
+        fb[0::2], fb[1::2] = params.body_force
         S = RowBlock(params.mu * A.csr + self.c * M.csr, A.start, A.n, comm)
-        parts = contiguous_parts(base.n_ur, comm.size)
+        parts = contiguous_parts(self.base.n_ur, comm.size)
         self.cKtM = to_owners(self.c * M.contribution(K_u), parts, comm)
-        self.fixed = M.vector_contribution(K_u, self.fb) - S.vector_contribution(K_u, g)
-        self.KtBt = to_owners(B.transpose_contribution(K_u), parts, comm)
-        self.helmholtz = split_velocity_solver(S.contribution(K_u, K_u), base.spaces, comm)
+        self.fixed = M.vector_contribution(K_u, fb) - S.vector_contribution(K_u, g)
+        self.KtBt = to_owners(B.transpose_contribution(K_u), parts, comm)  # -Bt p: p's load
+        return S.contribution(K_u, K_u)
 
     @property
     def _forms_rhs(self) -> bool:

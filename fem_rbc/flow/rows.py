@@ -22,6 +22,8 @@ import numpy as np
 import scipy.sparse as sp
 from mpi4py import MPI
 
+from fem_rbc.flow.fast import Stencil, circulant_stencil
+
 
 @dataclass
 class RowBlock:
@@ -70,6 +72,11 @@ class RowBlock:
             self.comm.Allreduce(MPI.IN_PLACE, out)
         return out
 
+    def stencil(self, column: np.ndarray, key: np.ndarray, n_col: int) -> Stencil:
+        """The checked first block row of the block-circulant matrix these rows belong to
+        (fem_rbc.flow.fast.circulant_stencil over every rank's rows; collective)."""
+        return circulant_stencil(self.csr, column, key, n_col, start=self.start, comm=self.comm)
+
     def gather(self, root: int = 0) -> sp.csr_matrix | None:
         """The whole matrix on ``root`` (None elsewhere; collective)."""
         if self.comm.size == 1:
@@ -99,9 +106,8 @@ def to_owners(C: sp.spmatrix, parts: list[slice], comm: MPI.Comm) -> RowBlock:
     C = sp.csr_matrix(C)
     C.sum_duplicates()
     me = parts[comm.rank]
-    if comm.size == 1:
-        return RowBlock(C[me] if (me.start, me.stop) != (0, C.shape[0]) else C, me.start,
-                        C.shape[0], comm)
+    if comm.size == 1:  # one part: every row
+        return RowBlock(C, 0, C.shape[0], comm)
     received = comm.alltoall([C[p] for p in parts])
     own = received[0]
     for block in received[1:]:

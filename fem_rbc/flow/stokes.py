@@ -13,11 +13,11 @@ sparse mat-vecs and one back-substitution; no FE assembly.
 Parallel runs (mpirun) assemble the forms distributed over the ranks; each rank reduces its own
 rows (fem_rbc.flow.rows: K^T A K is a sum over the rows of A) and the shares are summed by rows.
 With ``distribute`` (the plain Stokes models and the Lie splitting's projection) no rank holds a
-whole matrix: ``fast`` checks the
-saddle point's rows for shift invariance on every rank and splits its Fourier blocks over the
-ranks (fem_rbc.flow.fast), ``mumps`` factorises the rows in parallel, ``iterative`` runs the
-same CG on every rank with its operators by rows (fem_rbc.flow.iterative.distributed_cg); every
-rank forms the right-hand sides and holds the solution.  Otherwise the shares are summed on
+whole matrix: ``fast`` checks the saddle point's rows for shift invariance on every rank and
+splits its Fourier blocks over the ranks (fem_rbc.flow.fast), ``mumps`` factorises the rows in
+parallel, ``iterative`` runs the same CG on every rank with its operators by rows
+(fem_rbc.flow.iterative.distributed_cg); every rank forms the right-hand sides and holds the
+solution.  Otherwise the shares are summed on
 rank 0, which factorises and solves, and the solution is broadcast (the viscosity-contrast
 models, whose own algebra around the solve is rank 0's).  The iterative
 alternatives are ``iterative`` (the dissertation's §2.6.2: CG on the pressure with Cahouet-Chabard
@@ -43,7 +43,6 @@ from fem_rbc.flow.constraints import Reduction, build_reduction, pressure_reduct
 from fem_rbc.flow.fast import (
     CirculantBanded,
     FastSaddle,
-    circulant_stencil,
     contiguous_parts,
     velocity_layout,
 )
@@ -189,10 +188,9 @@ def split_velocity_solver(C: sp.spmatrix, spaces: FlowSpaces, comm: MPI.Comm
     their owners and its first block row is checked on every rank's rows (a ValueError on
     every rank if the operator is not block circulant)."""
     g = spaces.grid
-    rows = to_owners(C, contiguous_parts(C.shape[0], comm.size), comm)
     column, key = velocity_layout(g.nx, g.ny)
-    stencil = circulant_stencil(rows.csr, column, key, g.nx // 2, start=rows.start, comm=comm)
-    del rows
+    stencil = to_owners(C, contiguous_parts(C.shape[0], comm.size), comm).stencil(
+        column, key, g.nx // 2)
     return CirculantBanded(stencil, column, key, g.nx // 2, comm=comm)
 
 
@@ -281,7 +279,8 @@ class StokesSolver:
 
     # --- the reduced blocks ----------------------------------------------------------------
     def _assemble(self, name: str) -> RowBlock:
-        """This rank's rows of the FE matrix ``name``; a kept one is gathered on rank 0."""
+        """This rank's rows of the FE matrix ``name``; a kept one is held (``keep``): by rows
+        if the solver is distributed, else gathered on rank 0."""
         u, v, p, q = trial_test(self.spaces)
         forms = {
             "A": lambda: ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx,
@@ -409,7 +408,7 @@ class StokesSolver:
             return
         fast = self.params.solver == "fast"
         Bx = blocks.pop("B_full") if fast else blocks.pop("B_r")
-        C = sp.bmat([[blocks.pop("A_r"), Bx.T], [Bx, None]], format="csr")
+        C = saddle_matrix(blocks.pop("A_r"), Bx)
         blocks.clear()
         del Bx
         rows = to_owners(C, contiguous_parts(C.shape[0], self.comm.size), self.comm)
@@ -418,8 +417,7 @@ class StokesSolver:
             self._distributed_mumps(rows)
             return
         g = self.spaces.grid
-        stencil = circulant_stencil(rows.csr, *FastSaddle.layout(g.nx, g.ny), g.nx // 2,
-                                    start=rows.start, comm=self.comm)
+        stencil = rows.stencil(*FastSaddle.layout(g.nx, g.ny), g.nx // 2)
         del rows
         heap.release()
         self.fast = FastSaddle(stencil, self.n_ur, g.nx, g.ny, self.comm)
